@@ -1,0 +1,224 @@
+"""Frequency response of the vehicle model to vertical track irregularity.
+
+Acceleration FRFs are per metre of track input, (m/s²)/m: all four wheelsets see the same
+profile, either in phase (``speed_m_s=None``) or time-lagged at speed V, wheelset k delayed by
+τ_k = (ξ_w1 − ξ_wk)/V, i.e. the input vector E(ω) = [e^{−iωτ_k}].
+
+Two methods, equal to round-off:
+
+* ``"modal"`` (default): the state matrix is eigen-decomposed once
+  (:class:`~coupling.statespace.StateSpace`) and every frequency is a broadcast over the poles;
+* ``"direct"``: a batched solve of the dynamic stiffness D(ω) = K − ω²M + iωC for all
+  frequencies at once.
+"""
+
+from __future__ import annotations
+
+import csv
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .assembly import VehicleModel
+from .checks import positive
+
+
+@dataclass(frozen=True)
+class Extremum:
+    """A local maximum or minimum of |H|: frequency [Hz] and magnitude [(m/s²)/m]."""
+
+    f_hz: float
+    value: float
+
+
+def _extrema(f, y, kind: str) -> list[Extremum]:
+    """Interior local maxima (``kind='max'``) or minima of y(f), refined by a parabola."""
+    s = y if kind == "max" else -y
+    i = np.flatnonzero((s[1:-1] > s[:-2]) & (s[1:-1] >= s[2:])) + 1
+    out = []
+    for k in i:
+        y0, y1, y2 = s[k - 1], s[k], s[k + 1]
+        den = y0 - 2 * y1 + y2
+        shift = 0.5 * (y0 - y2) / den if den != 0 else 0.0
+        shift = float(np.clip(shift, -0.5, 0.5))
+        df = 0.5 * (f[k + 1] - f[k - 1])
+        val = y1 - 0.25 * (y0 - y2) * shift
+        out.append(Extremum(float(f[k] + shift * df), float(val if kind == "max" else -val)))
+    return out
+
+
+@dataclass(frozen=True)
+class FrequencyResponse:
+    """Acceleration FRFs at named outputs.
+
+    Attributes
+    ----------
+    f_hz : ndarray, shape (n_f,)
+        Frequencies [Hz].
+    names : tuple of str
+        Output names (carbody points and equipment units).
+    values : ndarray, complex, shape (n_outputs, n_f)
+        Acceleration per metre of track input [(m/s²)/m].
+    speed_m_s : float or None
+        Vehicle speed of the time-lagged input [m/s]; None for the in-phase input.
+    """
+
+    f_hz: np.ndarray
+    names: tuple[str, ...]
+    values: np.ndarray
+    speed_m_s: float | None = None
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        if name not in self.names:
+            raise KeyError(f"no output {name!r}; outputs are {self.names}")
+        return self.values[self.names.index(name)]
+
+    def magnitude(self, name: str) -> np.ndarray:
+        """|H| [(m/s²)/m] of output ``name``."""
+        return np.abs(self[name])
+
+    def _band(self, band):
+        lo, hi = band
+        sel = (self.f_hz >= lo) & (self.f_hz <= hi)
+        if np.count_nonzero(sel) < 3:
+            raise ValueError(f"band {band} Hz holds fewer than 3 of the computed frequencies")
+        return self.f_hz[sel], sel
+
+    def peaks(self, name: str, band=(0.0, np.inf)) -> list[Extremum]:
+        """Local maxima of |H| inside ``band`` [Hz], ascending in frequency."""
+        f, sel = self._band(band)
+        return _extrema(f, self.magnitude(name)[sel], "max")
+
+    def minima(self, name: str, band=(0.0, np.inf)) -> list[Extremum]:
+        """Local minima of |H| inside ``band`` [Hz], ascending in frequency."""
+        f, sel = self._band(band)
+        return _extrema(f, self.magnitude(name)[sel], "min")
+
+    def peak(self, name: str, band=(4.0, 20.0)) -> Extremum:
+        """The largest value of |H| in ``band`` [Hz] (a band edge if |H| is monotonic there)."""
+        f, sel = self._band(band)
+        mag = self.magnitude(name)[sel]
+        inner = self.peaks(name, band)
+        best = max(inner, key=lambda e: e.value) if inner else None
+        k = int(np.argmax(mag))
+        if best is None or mag[k] > best.value:
+            return Extremum(float(f[k]), float(mag[k]))
+        return best
+
+    def write_csv(self, path, names=None) -> None:
+        """Write f [Hz] and |H| [(m/s²)/m] of the outputs as CSV (no partial file on error)."""
+        from reduction.io import atomic_write
+
+        names = tuple(names or self.names)
+        mags = [self.magnitude(n) for n in names]
+
+        def write(tmp):
+            with open(tmp, "w", newline="") as fh:
+                w = csv.writer(fh)
+                w.writerow(["f_hz"] + [f"{n}_abs_m_s2_per_m" for n in names])
+                for i, f in enumerate(self.f_hz):
+                    w.writerow([f"{f:.6g}"] + [f"{m[i]:.8g}" for m in mags])
+
+        atomic_write(Path(path), write)
+
+
+def _outputs(model: VehicleModel, points, equipment) -> tuple[tuple[str, ...], np.ndarray]:
+    points = {"carbody_centre": 0.0} if points is None else dict(points)
+    names = list(points)
+    rows = [model.carbody_row(list(points.values()))] if points else []
+    eq = [e.name for e in model.vehicle.equipment] if equipment is True else list(equipment or [])
+    for name in eq:
+        if name in names:
+            raise ValueError(f"output name {name!r} is both a carbody point and an equipment unit")
+        names.append(name)
+        rows.append(model.equipment_row(name)[None, :])
+    if not names:
+        raise ValueError("no outputs asked for: give carbody points or equipment names")
+    return tuple(names), np.vstack(rows)
+
+
+def input_vector(model: VehicleModel, omega: np.ndarray, speed_m_s: float | None) -> np.ndarray:
+    """E(ω) of shape (n_f, 4): ones (in phase) or e^{−iωτ_k} for speed [m/s]."""
+    if speed_m_s is None:
+        return np.ones((omega.size, 4), dtype=complex)
+    tau = model.vehicle.wheelset_delays(speed_m_s)
+    return np.exp(-1j * np.outer(omega, tau))
+
+
+def _check_f(f_hz) -> np.ndarray:
+    f = np.atleast_1d(np.asarray(f_hz, dtype=float))
+    if f.ndim != 1 or f.size == 0 or np.any(~np.isfinite(f)) or np.any(f <= 0):
+        raise ValueError("f_hz must be a 1-D array of positive finite frequencies (Hz)")
+    return f
+
+
+def displacement_response(model: VehicleModel, f_hz, rows, speed_m_s=None, method="modal"):
+    """Displacement FRF of output ``rows`` (n_out, n_dofs) per metre of track input.
+
+    Returns a complex array (n_out, n_f) [m/m]. See the module docstring for ``method``.
+    """
+    f = _check_f(f_hz)
+    if speed_m_s is not None:
+        speed_m_s = positive("speed", speed_m_s, "m/s")
+    w = 2 * np.pi * f
+    E = input_vector(model, w, speed_m_s)
+    if method == "modal":
+        ss = model.state_space
+        lam, V, Vinv = ss.eigen
+        RPV = rows @ ss.position @ V  # (n_out, ns)
+        W = E @ (Vinv @ ss.B0).T + (1j * w)[:, None] * (E @ (Vinv @ ss.B1).T)  # (n_f, ns)
+        return RPV @ (W / (1j * w[:, None] - lam[None, :])).T
+    if method == "direct":
+        D = (
+            model.K[None]
+            - (w**2)[:, None, None] * model.M[None]
+            + (1j * w)[:, None, None] * model.C[None]
+        )
+        rhs = E @ model.Kw.T + (1j * w)[:, None] * (E @ model.Cw.T)  # (n_f, n)
+        q = np.linalg.solve(D, rhs[..., None])[..., 0]
+        return rows @ q.T
+    if method == "loop":
+        out = np.empty((rows.shape[0], f.size), dtype=complex)
+        for i, wi in enumerate(w):
+            D = model.K - wi**2 * model.M + 1j * wi * model.C
+            out[:, i] = rows @ np.linalg.solve(D, (model.Kw + 1j * wi * model.Cw) @ E[i])
+        return out
+    raise ValueError(f"method must be 'modal', 'direct' or 'loop', got {method!r}")
+
+
+def frequency_response(
+    model: VehicleModel,
+    f_hz,
+    *,
+    points: dict | None = None,
+    equipment=True,
+    speed_m_s: float | None = None,
+    method: str = "modal",
+) -> FrequencyResponse:
+    """Acceleration FRFs per metre of track input at carbody points and equipment units.
+
+    Parameters
+    ----------
+    model : VehicleModel
+        From :func:`~coupling.assembly.assemble`.
+    f_hz : array_like
+        Frequencies [Hz], positive.
+    points : dict of str to float, optional
+        Carbody output points, name → ξ [m]; default ``{"carbody_centre": 0.0}``.
+    equipment : True, or sequence of str
+        Equipment units to output (True: all). A rigidly mounted unit moves with its carbody point.
+    speed_m_s : float, optional
+        Speed [m/s] for the time-lagged input; None for the in-phase input.
+    method : {"modal", "direct", "loop"}
+        Modal broadcast (fast), batched direct solve, or a Python loop (reference only).
+
+    Returns
+    -------
+    FrequencyResponse
+    """
+    names, rows = _outputs(model, points, equipment)
+    f = _check_f(f_hz)
+    x = displacement_response(model, f, rows, speed_m_s, method)
+    acc = -((2 * np.pi * f) ** 2) * x
+    return FrequencyResponse(f, names, acc, speed_m_s)

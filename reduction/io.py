@@ -1,0 +1,120 @@
+"""Modal-data files: NPZ with a JSON header, and VTU export of mode shapes through meshio.
+
+The NPZ file holds plain arrays and one ``header`` entry, a JSON string with the format
+version, the units of every array, the labels, the named points and the source description
+(model, mesh size, ...). It loads without pickle. Every write goes to a temporary name in the
+target folder and is renamed into place, so an interrupted write never leaves a partial file.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from .basis import ModalBasis
+
+FORMAT = "carbody-modal-basis"
+VERSION = 1
+UNITS = {
+    "f_hz": "Hz",
+    "xi": "m (from carbody centre, + toward the leading end)",
+    "shapes": "m per unit modal coordinate",
+    "slopes": "1/m per unit modal coordinate",
+    "modal_mass": "kg",
+    "damping_ratio": "-",
+    "length": "m",
+}
+
+
+def atomic_write(path: Path, write) -> Path:
+    """Call ``write(tmp_path)`` on a temporary file beside ``path``, then rename it into place."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix, dir=path.parent)
+    os.close(fd)
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def save_modal_basis(basis: ModalBasis, path) -> Path:
+    """Write ``basis`` to ``path`` (.npz). Returns the path."""
+    header = {
+        "format": FORMAT,
+        "version": VERSION,
+        "units": UNITS,
+        "labels": list(basis.labels),
+        "points": basis.points,
+        "length": basis.length,
+        "source": basis.source,
+    }
+    arrays = {
+        "f_hz": basis.f_hz,
+        "xi": basis.xi,
+        "shapes": basis.shapes,
+        "modal_mass": basis.modal_mass,
+        "damping_ratio": basis.damping_ratio,
+        "header": np.array(json.dumps(header)),
+    }
+    if basis.slopes is not None:
+        arrays["slopes"] = basis.slopes
+
+    def write(tmp):
+        with open(tmp, "wb") as fh:
+            np.savez(fh, **arrays)
+
+    return atomic_write(Path(path), write)
+
+
+def load_modal_basis(path) -> ModalBasis:
+    """Read a basis written by :func:`save_modal_basis`."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"modal-data file {path} does not exist")
+    with np.load(path, allow_pickle=False) as data:
+        if "header" not in data:
+            raise ValueError(f"{path} is not a carbody modal-data file (no header)")
+        header = json.loads(str(data["header"]))
+        if header.get("format") != FORMAT:
+            raise ValueError(f"{path} has format {header.get('format')!r}, expected {FORMAT!r}")
+        if header.get("version", 0) > VERSION:
+            raise ValueError(f"{path} has version {header['version']}, newer than {VERSION}")
+        return ModalBasis(
+            f_hz=data["f_hz"],
+            xi=data["xi"],
+            shapes=data["shapes"],
+            slopes=data["slopes"] if "slopes" in data else None,
+            modal_mass=data["modal_mass"],
+            damping_ratio=data["damping_ratio"],
+            labels=tuple(header["labels"]),
+            length=float(header["length"]),
+            points=header["points"],
+            source=header["source"],
+        )
+
+
+def export_vtu(basis: ModalBasis, path) -> Path:
+    """Write the mode shapes along the carbody axis as a VTU polyline.
+
+    Points are (ξ, 0, 0) [m]; each mode is a point-data vector (0, 0, φ) named
+    ``mode_<n>_<label>_<f>Hz``, so a viewer can warp by it.
+    """
+    import meshio
+
+    pts = np.column_stack([basis.xi, np.zeros_like(basis.xi), np.zeros_like(basis.xi)])
+    cells = [("line", np.column_stack([np.arange(len(pts) - 1), np.arange(1, len(pts))]))]
+    point_data = {}
+    for k in range(basis.n_modes):
+        vec = np.zeros((len(pts), 3))
+        vec[:, 2] = basis.shapes[:, k]
+        point_data[f"mode_{k + 1}_{basis.labels[k]}_{basis.f_hz[k]:.3f}Hz"] = vec
+    mesh = meshio.Mesh(pts, cells, point_data=point_data)
+    return atomic_write(Path(path), lambda tmp: meshio.write(tmp, mesh, file_format="vtu"))

@@ -1,0 +1,199 @@
+"""Free–free eigen-solution of a carbody FE model and its reduction to a :class:`ModalBasis`.
+
+The solver reports the rigid-body modes it finds instead of dropping them silently, returns
+mass-normalised vectors (Φᵀ M Φ = I), and the beam reduction applies the sign rule and labels
+of :mod:`reduction.basis`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg as la
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from .basis import ModalBasis
+
+#: Below this many DOFs a dense symmetric solver is faster and more accurate than Lanczos.
+DENSE_LIMIT = 400
+
+
+@dataclass(frozen=True)
+class EigenSolution:
+    """Result of :func:`solve_free_free`.
+
+    Attributes
+    ----------
+    f_hz : ndarray, shape (n,)
+        Natural frequencies [Hz], ascending; rigid modes first.
+    vectors : ndarray, shape (n_dofs, n)
+        Mass-normalised eigenvectors (Φᵀ M Φ = I).
+    n_rigid : int
+        How many leading modes lie below the rigid-body cut-off.
+    rigid_cutoff_hz : float
+        The cut-off used [Hz].
+    """
+
+    f_hz: np.ndarray
+    vectors: np.ndarray
+    n_rigid: int
+    rigid_cutoff_hz: float
+
+    @property
+    def elastic_f_hz(self) -> np.ndarray:
+        return self.f_hz[self.n_rigid :]
+
+
+def solve_free_free(
+    stiffness,
+    mass,
+    n_elastic: int,
+    *,
+    expected_rigid: int | None = None,
+    rigid_cutoff_hz: float = 0.5,
+    shift_hz: float = 1.0,
+) -> EigenSolution:
+    """Lowest modes of an unsupported structure, rigid-body modes included and counted.
+
+    Parameters
+    ----------
+    stiffness, mass : sparse or dense (n_dofs, n_dofs)
+        K and M of the free–free model (K singular).
+    n_elastic : int
+        Number of elastic modes wanted above the rigid ones.
+    expected_rigid : int, optional
+        If given, a different count of modes below ``rigid_cutoff_hz`` raises ``ValueError``
+        (e.g. 2 for a planar beam: bounce and pitch; 6 for a 3D model).
+    rigid_cutoff_hz : float
+        Modes below this frequency [Hz] count as rigid. Numerically, rigid modes of a well
+        conditioned model sit below 1e-3 Hz; over-refined beams push them to ~0.1 Hz, while
+        carbody elastic modes start above 5 Hz.
+    shift_hz : float
+        Shift-invert point −(2π·shift_hz)² for the sparse Lanczos path [Hz].
+
+    Returns
+    -------
+    EigenSolution
+    """
+    n_dofs = stiffness.shape[0]
+    if int(n_elastic) != n_elastic or n_elastic < 1:
+        raise ValueError(f"n_elastic must be a positive integer, got {n_elastic!r}")
+    n_rigid_max = expected_rigid if expected_rigid is not None else 6
+    n_want = int(n_elastic) + n_rigid_max
+    if n_want >= n_dofs:
+        raise ValueError(
+            f"{n_elastic} elastic modes asked of a model with only {n_dofs} DOFs: refine the mesh"
+        )
+    if n_dofs <= DENSE_LIMIT:
+        Kd = stiffness.toarray() if sp.issparse(stiffness) else np.asarray(stiffness)
+        Md = mass.toarray() if sp.issparse(mass) else np.asarray(mass)
+        lam, vec = la.eigh(Kd, Md, subset_by_index=(0, n_want - 1))
+    else:
+        sigma = -((2 * np.pi * shift_hz) ** 2)
+        lam, vec = spla.eigsh(
+            sp.csc_matrix(stiffness), k=n_want, M=sp.csc_matrix(mass), sigma=sigma, which="LM"
+        )
+        order = np.argsort(lam)
+        lam, vec = lam[order], vec[:, order]
+        # Lanczos vectors are M-orthonormal only to solver tolerance: renormalise
+        mvec = mass @ vec
+        vec = vec / np.sqrt(np.einsum("ij,ij->j", vec, mvec))
+    f = np.sqrt(np.abs(lam)) / (2 * np.pi)
+    n_rigid = int(np.count_nonzero(f < rigid_cutoff_hz))
+    if expected_rigid is not None and n_rigid != expected_rigid:
+        raise ValueError(
+            f"found {n_rigid} modes below the rigid cut-off {rigid_cutoff_hz} Hz, expected "
+            f"{expected_rigid} rigid-body modes (lowest frequencies: {np.round(f[:8], 4).tolist()} "
+            "Hz): the model is constrained, has a mechanism, or is over-refined"
+        )
+    keep = n_rigid + int(n_elastic)
+    if keep > f.size:
+        raise ValueError(f"only {f.size - n_rigid} elastic modes could be computed")
+    return EigenSolution(f[:keep], vec[:, :keep], n_rigid, float(rigid_cutoff_hz))
+
+
+def symmetry_index(w_plus: np.ndarray, w_minus: np.ndarray) -> np.ndarray:
+    """Σ w(ξ) w(−ξ) / Σ w², per column: +1 for symmetric, −1 for antisymmetric shapes."""
+    num = np.sum(w_plus * w_minus, axis=0)
+    den = np.sum(w_plus**2, axis=0)
+    return num / np.where(den > 0, den, 1.0)
+
+
+def sign_rule(values_centre, values_lead, sym_index) -> np.ndarray:
+    """Sign (+1/−1) per mode that makes symmetric modes positive at the centre and the others
+    positive at the leading end."""
+    ref = np.where(np.asarray(sym_index) > 0, values_centre, values_lead)
+    return np.where(ref < 0, -1.0, 1.0)
+
+
+def beam_modal_basis(
+    model,
+    n_modes: int = 4,
+    *,
+    points: dict | None = None,
+    damping_ratio: float = 0.02,
+    include_rigid: bool = False,
+) -> ModalBasis:
+    """Free–free vertical bending modes of an FE beam as a :class:`ModalBasis`.
+
+    Parameters
+    ----------
+    model : fem.beam.BeamModel or compatible
+        Anything with ``stiffness``, ``mass`` (sparse), ``nodes`` (x [m] in [0, L]),
+        ``beam.length`` and ``interpolation(x, derivative)``.
+    n_modes : int
+        Elastic modes to keep.
+    points : dict of str to float, optional
+        Named positions ξ [m] (from the carbody centre) to sample exactly.
+    damping_ratio : float
+        Modal damping ratio assigned to every elastic mode [-].
+    include_rigid : bool
+        Keep the two rigid modes (labelled ``RIGID-1``, ``RIGID-2``) in the basis.
+
+    Returns
+    -------
+    ModalBasis
+        Mass-normalised (modal mass 1 kg), stations at the FE nodes plus the named points,
+        with slopes, labelled ``VERT-BEND-n``.
+    """
+    L = float(model.beam.length)
+    points = dict(points or {})
+    sol = solve_free_free(model.stiffness, model.mass, n_modes, expected_rigid=2)
+    xi = np.union1d(model.nodes - L / 2, np.array(list(points.values()), dtype=float))
+    xi = xi[np.concatenate([[True], np.diff(xi) > 1e-9 * L])]
+    x = np.clip(xi + L / 2, 0.0, L)
+    W = model.interpolation(x) @ sol.vectors
+    S = model.interpolation(x, derivative=1) @ sol.vectors
+    probe = np.linspace(0.0, L / 2, 51)
+    sym = symmetry_index(
+        model.interpolation(L / 2 + probe) @ sol.vectors,
+        model.interpolation(L / 2 - probe) @ sol.vectors,
+    )
+    ends = model.interpolation(np.array([L / 2, L])) @ sol.vectors
+    sign = sign_rule(ends[0], ends[1], sym)
+    labels = [f"RIGID-{k + 1}" for k in range(sol.n_rigid)]
+    labels += [f"VERT-BEND-{k + 1}" for k in range(sol.f_hz.size - sol.n_rigid)]
+    zeta = np.where(np.arange(sol.f_hz.size) < sol.n_rigid, 0.0, damping_ratio)
+    basis = ModalBasis(
+        f_hz=np.where(np.arange(sol.f_hz.size) < sol.n_rigid, 0.0, sol.f_hz),
+        xi=xi,
+        shapes=W * sign,
+        slopes=S * sign,
+        modal_mass=np.ones(sol.f_hz.size),
+        damping_ratio=zeta,
+        labels=tuple(labels),
+        length=L,
+        points={k: float(v) for k, v in points.items()},
+        source={
+            "model": "euler-bernoulli-fe",
+            "element": "ElementLineHermite",
+            "n_elements": int(len(model.nodes) - 1),
+            "element_size_m": float(np.max(np.diff(model.nodes))),
+            "n_dofs": int(model.stiffness.shape[0]),
+            "rigid_modes_found": sol.n_rigid,
+            "rigid_f_hz": sol.f_hz[: sol.n_rigid].tolist(),
+        },
+    )
+    return basis if include_rigid else basis.elastic()

@@ -1,0 +1,97 @@
+"""Mesh refinement studies: frequencies against a reference, errors, fitted convergence rate."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .modes import solve_free_free
+
+
+@dataclass(frozen=True)
+class RefinementStudy:
+    """Result of :func:`refinement_study`.
+
+    Attributes
+    ----------
+    levels : ndarray, shape (n_levels,)
+        Element counts.
+    h : ndarray, shape (n_levels,)
+        Element size [m].
+    n_dofs : ndarray, shape (n_levels,)
+    f_hz : ndarray, shape (n_levels, n_modes)
+        Elastic frequencies at each level [Hz].
+    reference_hz : ndarray, shape (n_modes,)
+        Reference (analytical) frequencies [Hz].
+    rate : ndarray, shape (n_modes,)
+        Least-squares slope of log|error| against log h, per mode, over the levels whose error
+        is above ``floor`` (round-off).
+    """
+
+    levels: np.ndarray
+    h: np.ndarray
+    n_dofs: np.ndarray
+    f_hz: np.ndarray
+    reference_hz: np.ndarray
+    rate: np.ndarray
+    floor: float
+
+    @property
+    def rel_error(self) -> np.ndarray:
+        """(f − f_ref)/f_ref, shape (n_levels, n_modes)."""
+        return (self.f_hz - self.reference_hz) / self.reference_hz
+
+    def to_rows(self) -> list[dict]:
+        rows = []
+        for i, n in enumerate(self.levels):
+            row = {"n_elements": int(n), "h_m": float(self.h[i]), "n_dofs": int(self.n_dofs[i])}
+            for k in range(self.reference_hz.size):
+                row[f"f{k + 1}_hz"] = float(self.f_hz[i, k])
+                row[f"rel_err_f{k + 1}"] = float(self.rel_error[i, k])
+            rows.append(row)
+        return rows
+
+
+def fitted_rate(h, err, floor: float = 1e-9) -> float:
+    """Slope of log|err| against log h over the points with |err| > floor (NaN if < 2)."""
+    h, err = np.asarray(h, float), np.abs(np.asarray(err, float))
+    ok = err > floor
+    if np.count_nonzero(ok) < 2:
+        return float("nan")
+    return float(np.polyfit(np.log(h[ok]), np.log(err[ok]), 1)[0])
+
+
+def refinement_study(build, levels, reference_hz, *, expected_rigid=2, floor=1e-9):
+    """Solve the free–free model at each refinement level and compare with a reference.
+
+    Parameters
+    ----------
+    build : callable
+        ``build(n)`` returns an object with ``stiffness``, ``mass`` (sparse) and ``nodes``
+        [m] for ``n`` elements.
+    levels : sequence of int
+        Element counts, coarse to fine.
+    reference_hz : array_like
+        Reference elastic frequencies [Hz]; their count sets the modes compared.
+    expected_rigid : int
+        Rigid modes the model must show at every level.
+    floor : float
+        Relative errors at or below this are round-off and are left out of the rate fit.
+
+    Returns
+    -------
+    RefinementStudy
+    """
+    ref = np.asarray(reference_hz, dtype=float)
+    levels = np.asarray(levels, dtype=int)
+    f, h, nd = [], [], []
+    for n in levels:
+        model = build(int(n))
+        sol = solve_free_free(model.stiffness, model.mass, ref.size, expected_rigid=expected_rigid)
+        f.append(sol.elastic_f_hz)
+        h.append(float(np.max(np.diff(model.nodes))))
+        nd.append(model.stiffness.shape[0])
+    f, h = np.array(f), np.array(h)
+    rate = np.array([fitted_rate(h, (f[:, k] - ref[k]) / ref[k], floor) for k in range(ref.size)])
+    return RefinementStudy(levels, h, np.array(nd), f, ref, rate, floor)
