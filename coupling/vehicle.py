@@ -132,7 +132,8 @@ class Equipment:
             )
         if int(self.n_mounts) != self.n_mounts or self.n_mounts < 1:
             raise ValueError(
-                f"equipment {self.name!r} n_mounts must be a positive integer, got {self.n_mounts!r}"
+                f"equipment {self.name!r} n_mounts must be a positive integer, "
+                f"got {self.n_mounts!r}"
             )
         object.__setattr__(self, "xi", float(self.xi))
 

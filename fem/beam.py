@@ -11,6 +11,7 @@ w and w' at arbitrary axial positions, so that later stages never need scikit-fe
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -103,7 +104,7 @@ class Beam:
             raise ValueError(
                 f"segments must end at x = L = {self.length} m, last ends at {segs[-1].x_end} m"
             )
-        for a, b in zip(segs[:-1], segs[1:], strict=True):
+        for a, b in itertools.pairwise(segs):
             if abs(a.x_end - b.x_start) > 1e-9 * self.length:
                 raise ValueError(
                     f"segments must be contiguous: one ends at {a.x_end} m, the next starts at "
