@@ -1,0 +1,162 @@
+"""The ``carbody`` command line.
+
+Sub-commands::
+
+    carbody paper  [--case NAME|FILE] [--out DIR]
+    carbody refine [VEHICLE] [--model eb] [--levels N] [--start N] [--out DIR]
+    carbody modes  VEHICLE [--model eb|analytical] [--n-modes N] [--elements N] [--out DIR]
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import sys
+import time
+from pathlib import Path
+
+from reduction.io import atomic_write
+
+
+def _cmd_paper(args) -> int:
+    from .paper import reproduce
+
+    t0 = time.perf_counter()
+    summary = reproduce(args.out, case=args.case, progress=not args.quiet)
+    f2 = summary["fig2"]
+    print(
+        f"case {summary['case']}: Fig. 2 peaks " + ", ".join(f"{k} {v:.3f}" for k, v in f2.items())
+    )
+    print(f"wrote {args.out}/report.md and figures in {time.perf_counter() - t0:.1f} s")
+    return 0
+
+
+def _beam_from_case(case):
+    from fem import Beam
+
+    from .vehicle_file import load_vehicle
+
+    c = load_vehicle(case)
+    cb = c.raw["carbody"]
+    L, m, EI = cb["length_m"], cb["mass_kg"], cb["bending_stiffness_n_m2"]
+    return c, Beam.uniform(L, EI, m / L)
+
+
+def _cmd_refine(args) -> int:
+    from fem import assemble_beam
+    from reduction import euler_bernoulli_modes, refinement_study
+
+    from .plots import refinement
+
+    if args.model != "eb":
+        raise ValueError(f"--model {args.model!r}: only 'eb' (Euler–Bernoulli) is available")
+    if args.levels < 2:
+        raise ValueError(f"--levels must be at least 2 to fit a rate, got {args.levels}")
+    if args.start < 1:
+        raise ValueError(f"--start must be a positive element count, got {args.start}")
+    case, beam = _beam_from_case(args.vehicle)
+    seg = beam.segments[0]
+    ref = euler_bernoulli_modes(beam.length, seg.bending_stiffness, seg.mass_per_length, 3)
+    levels = [args.start * 2**k for k in range(args.levels)]
+    study = refinement_study(lambda n: assemble_beam(beam, n), levels, ref.f_hz)
+    out = Path(args.out)
+    rows = study.to_rows()
+
+    def write_csv(tmp):
+        with open(tmp, "w", newline="") as fh:
+            w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+            w.writeheader()
+            w.writerows(rows)
+
+    atomic_write(out / "refine.csv", write_csv)
+    atomic_write(out / "refine.png", lambda p: refinement(study, p))
+    result = {
+        "case": case.name,
+        "model": "euler-bernoulli Hermite",
+        "reference_hz": ref.f_hz.tolist(),
+        "fitted_rate": study.rate.tolist(),
+        "levels": rows,
+    }
+    atomic_write(out / "refine.json", lambda p: Path(p).write_text(json.dumps(result, indent=2)))
+    print(f"{'n_el':>5} {'h [m]':>8} " + " ".join(f"{'err f' + str(k + 1):>10}" for k in range(3)))
+    for i, n in enumerate(study.levels):
+        errs = " ".join(f"{e:>10.2e}" for e in study.rel_error[i])
+        print(f"{n:>5} {study.h[i]:>8.4f} {errs}")
+    print("fitted rates: " + ", ".join(f"{r:.2f}" for r in study.rate) + " (Hermite theory: 4)")
+    print(f"wrote {out}/refine.csv, refine.png, refine.json")
+    return 0
+
+
+def _cmd_modes(args) -> int:
+    from fem import assemble_beam
+    from reduction import beam_modal_basis, euler_bernoulli_modes, export_vtu, save_modal_basis
+
+    case, beam = _beam_from_case(args.vehicle)
+    v = case.vehicle
+    points = dict(v.carbody.modes.points)
+    seg = beam.segments[0]
+    if args.model == "eb":
+        model = assemble_beam(beam, args.elements)
+        basis = beam_modal_basis(model, args.n_modes, points=points)
+    elif args.model == "analytical":
+        basis = euler_bernoulli_modes(
+            beam.length, seg.bending_stiffness, seg.mass_per_length, args.n_modes, points=points
+        )
+    else:
+        raise ValueError(f"--model {args.model!r}: choose 'eb' or 'analytical'")
+    out = Path(args.out)
+    save_modal_basis(basis, out / "modes.npz")
+    export_vtu(basis, out / "modes.vtu")
+    print(basis.describe())
+    print(f"wrote {out}/modes.npz and modes.vtu")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="carbody",
+        description="Vertical ride of a railway vehicle with a flexible carbody and "
+        "underframe equipment on elastic mounts.",
+    )
+    sub = p.add_subparsers(dest="command", required=True)
+
+    pp = sub.add_parser("paper", help="reproduce the seed paper's figures and tables")
+    pp.add_argument("--case", default="paper_set_a", help="vehicle file or shipped case name")
+    pp.add_argument("--out", default="out/paper", help="output folder (default out/paper)")
+    pp.add_argument("--quiet", action="store_true", help="no progress bar")
+    pp.set_defaults(func=_cmd_paper)
+
+    pr = sub.add_parser("refine", help="mesh refinement study of the FE carbody beam")
+    pr.add_argument("vehicle", nargs="?", default="paper_set_a", help="vehicle file or case name")
+    pr.add_argument("--model", default="eb", help="carbody model: eb (Euler–Bernoulli)")
+    pr.add_argument("--levels", type=int, default=4, help="number of refinement levels")
+    pr.add_argument("--start", type=int, default=8, help="elements at the coarsest level")
+    pr.add_argument("--out", default="out/refine", help="output folder")
+    pr.set_defaults(func=_cmd_refine)
+
+    pm = sub.add_parser("modes", help="carbody modes: table, NPZ and VTU files")
+    pm.add_argument("vehicle", help="vehicle file or case name")
+    pm.add_argument("--model", default="eb", help="eb (Hermite FE) or analytical")
+    pm.add_argument("--n-modes", type=int, default=4, help="elastic modes to keep")
+    pm.add_argument("--elements", type=int, default=32, help="FE elements (eb)")
+    pm.add_argument("--out", default="out/modes", help="output folder")
+    pm.set_defaults(func=_cmd_modes)
+    return p
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except (ValueError, KeyError, FileNotFoundError) as exc:
+        msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
+        print(f"carbody {args.command}: error: {msg}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"carbody {args.command}: interrupted; no partial files were left", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
