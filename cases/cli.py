@@ -25,9 +25,7 @@ def _cmd_paper(args) -> int:
     t0 = time.perf_counter()
     summary = reproduce(args.out, case=args.case, progress=not args.quiet)
     f2 = summary["fig2"]
-    print(
-        f"case {summary['case']}: Fig. 2 peaks " + ", ".join(f"{k} {v:.3f}" for k, v in f2.items())
-    )
+    print(f"case {summary['case']}: Fig. 2 peaks " + ", ".join(f"{k} {v:.3f}" for k, v in f2.items()))
     print(f"wrote {args.out}/report.md and figures in {time.perf_counter() - t0:.1f} s")
     return 0
 

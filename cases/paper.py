@@ -73,9 +73,7 @@ def fig2(case: VehicleCase, f_hz=F_HZ) -> Fig2:
 
 def frf_at_speed(case: VehicleCase, speed_kmh: float, f_hz=F_HZ) -> FrequencyResponse:
     """Carbody-centre and equipment acceleration FRFs with time-lagged input at speed [km/h]."""
-    return frequency_response(
-        assemble(case.vehicle), f_hz, equipment=True, speed_m_s=speed_m_s(speed_kmh)
-    )
+    return frequency_response(assemble(case.vehicle), f_hz, equipment=True, speed_m_s=speed_m_s(speed_kmh))
 
 
 def _peaks_300(frf: FrequencyResponse, equipment: str) -> dict:
@@ -113,9 +111,7 @@ def reproduce(out_dir="out/paper", case=DEFAULT_CASE, others=OTHER_CASES, progre
         "fig2_by_case": {n: f.peak_frequencies() for n, f in figs2.items()},
         "filter_300kmh_hz": {k: val.tolist() for k, val in filt.items()},
         "frf_300kmh": {n: _peaks_300(frfs[n], cases[n].vehicle.equipment[0].name) for n in cases},
-        "frf_300kmh_minima_hz": [
-            e.f_hz for e in frfs[default.name].minima("carbody_centre", (0.5, 30.0))
-        ],
+        "frf_300kmh_minima_hz": [e.f_hz for e in frfs[default.name].minima("carbody_centre", (0.5, 30.0))],
         "modes": modes.to_rows(),
         "paper_stated": {k: val for k, val in default.paper.items()},
         "cases": {n: {"description": c.description, "file": c.path.name} for n, c in cases.items()},
@@ -140,9 +136,7 @@ def reproduce(out_dir="out/paper", case=DEFAULT_CASE, others=OTHER_CASES, progre
     for fname, draw in figures.items():
         atomic_write(out / fname, draw)
     frfs[default.name].write_csv(out / "frf_300kmh.csv", ["carbody_centre", eq_name])
-    atomic_write(
-        out / "summary.json", lambda p: Path(p).write_text(json.dumps(summary, indent=2) + "\n")
-    )
+    atomic_write(out / "summary.json", lambda p: Path(p).write_text(json.dumps(summary, indent=2) + "\n"))
     text = report.paper_report(summary, cases)
     atomic_write(out / "report.md", lambda p: Path(p).write_text(text))
     steps.update()

@@ -45,9 +45,7 @@ def frf_at_speed(frfs, output, path, speed_kmh, filters=None):
     ax.set_xlabel("frequency [Hz]")
     what = "carbody centre" if not isinstance(output, dict) else "equipment"
     ax.set_ylabel(f"{what} acceleration [(m/s²)/m]")
-    ax.set_title(
-        f"{what} FRF, time-lagged input at {speed_kmh:g} km/h, original mounts", fontsize=10
-    )
+    ax.set_title(f"{what} FRF, time-lagged input at {speed_kmh:g} km/h, original mounts", fontsize=10)
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=8)
     _save(fig, path)
@@ -58,9 +56,7 @@ def refinement(study, path):
     fig, ax = plt.subplots(figsize=(6, 4.2))
     err = abs(study.rel_error)
     for k in range(err.shape[1]):
-        ax.loglog(
-            study.h, err[:, k], "o-", label=f"elastic mode {k + 1} (rate {study.rate[k]:.2f})"
-        )
+        ax.loglog(study.h, err[:, k], "o-", label=f"elastic mode {k + 1} (rate {study.rate[k]:.2f})")
     ax.set_xlabel("element size h [m]")
     ax.set_ylabel("|f − f_exact| / f_exact")
     ax.set_title("Euler–Bernoulli Hermite beam: free–free frequency convergence", fontsize=10)

@@ -73,15 +73,12 @@ def paper_report(summary: dict, cases: dict) -> str:
         "",
         "![Fig. 13](fig13.png)",
         "",
-        "| case | carbody centre peak [Hz] | peak [(m/s²)/m] | equipment peak [Hz] | "
-        "peak [(m/s²)/m] |",
+        "| case | carbody centre peak [Hz] | peak [(m/s²)/m] | equipment peak [Hz] | peak [(m/s²)/m] |",
         "|---|---|---|---|---|",
     ]
     for n, p in summary["frf_300kmh"].items():
         c, e = p["carbody_centre"], p["equipment"]
-        lines.append(
-            f"| {n} | {c['peak_hz']:.3f} | {c['peak']:.1f} | {e['peak_hz']:.3f} | {e['peak']:.1f} |"
-        )
+        lines.append(f"| {n} | {c['peak_hz']:.3f} | {c['peak']:.1f} | {e['peak_hz']:.3f} | {e['peak']:.1f} |")
     lines += [
         "",
         "Peaks are the maxima of |H| in 4–20 Hz. The paper's curves for the optimal",
@@ -94,8 +91,6 @@ def paper_report(summary: dict, cases: dict) -> str:
         "|---|---|---|---|",
     ]
     for m in summary["modes"]:
-        lines.append(
-            f"| {m['f_hz']:.3f} | {m['f_damped_hz']:.3f} | {m['zeta']:.3f} | {m['label']} |"
-        )
+        lines.append(f"| {m['f_hz']:.3f} | {m['f_damped_hz']:.3f} | {m['zeta']:.3f} | {m['label']} |")
     lines.append("")
     return "\n".join(lines)

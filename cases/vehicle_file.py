@@ -55,9 +55,7 @@ class VehicleCase:
 def shipped_cases() -> list[str]:
     """Names of the vehicle files shipped in ``cases/vehicles``."""
     folder = resources.files("cases") / "vehicles"
-    return sorted(
-        p.name.removesuffix(".toml") for p in folder.iterdir() if p.name.endswith(".toml")
-    )
+    return sorted(p.name.removesuffix(".toml") for p in folder.iterdir() if p.name.endswith(".toml"))
 
 
 def resolve(case: str | Path) -> Path:
@@ -96,9 +94,7 @@ class _Table:
             raise ValueError(f"{self.path}: missing field {self._name(key)} ({unit})")
         v = self.data[key]
         if isinstance(v, bool) or not isinstance(v, int | float):
-            raise ValueError(
-                f"{self.path}: {self._name(key)} must be a number of {unit}, got {v!r}"
-            )
+            raise ValueError(f"{self.path}: {self._name(key)} must be a number of {unit}, got {v!r}")
         return float(v)
 
     def get(self, key, default=None):
@@ -118,8 +114,7 @@ def _mount(t: _Table):
             t.number("kb_n_per_m", "N/m"),
         )
     raise ValueError(
-        f"{t.path}: {t.where}.type = {t.get('type')!r}; expected 'rigid', 'kelvin-voigt' or "
-        "'three-element'"
+        f"{t.path}: {t.where}.type = {t.get('type')!r}; expected 'rigid', 'kelvin-voigt' or 'three-element'"
     )
 
 
@@ -145,9 +140,7 @@ def carbody_modes(cb: _Table, points: dict) -> ModalBasis:
         n_el = int(mt.number("n_elements", "elements", default=32))
         model = assemble_beam(Beam.uniform(L, EI, mass / L), n_el)
         return beam_modal_basis(model, n, points=points, damping_ratio=zeta)
-    raise ValueError(
-        f"{cb.path}: carbody.modes.source = {source!r}; expected 'analytical' or 'fem'"
-    )
+    raise ValueError(f"{cb.path}: carbody.modes.source = {source!r}; expected 'analytical' or 'fem'")
 
 
 def load_vehicle(case: str | Path, *, modes: ModalBasis | None = None) -> VehicleCase:

@@ -43,9 +43,7 @@ class DampedModes:
     def to_rows(self) -> list[dict]:
         return [
             {"f_hz": float(f), "f_damped_hz": float(fd), "zeta": float(z), "label": lab}
-            for f, fd, z, lab in zip(
-                self.f_hz, self.f_damped_hz, self.zeta, self.labels, strict=True
-            )
+            for f, fd, z, lab in zip(self.f_hz, self.f_damped_hz, self.zeta, self.labels, strict=True)
         ]
 
     def find(self, label: str):

@@ -170,11 +170,7 @@ def displacement_response(model: VehicleModel, f_hz, rows, speed_m_s=None, metho
         W = E @ (Vinv @ ss.B0).T + (1j * w)[:, None] * (E @ (Vinv @ ss.B1).T)  # (n_f, ns)
         return RPV @ (W / (1j * w[:, None] - lam[None, :])).T
     if method == "direct":
-        D = (
-            model.K[None]
-            - (w**2)[:, None, None] * model.M[None]
-            + (1j * w)[:, None, None] * model.C[None]
-        )
+        D = model.K[None] - (w**2)[:, None, None] * model.M[None] + (1j * w)[:, None, None] * model.C[None]
         rhs = E @ model.Kw.T + (1j * w)[:, None] * (E @ model.Cw.T)  # (n_f, n)
         q = np.linalg.solve(D, rhs[..., None])[..., 0]
         return rows @ q.T

@@ -56,8 +56,7 @@ class Carbody:
             )
         if abs(self.modes.length - self.length) > 1e-6 * self.length:
             raise ValueError(
-                f"carbody.length = {self.length} m but its modes are for a {self.modes.length} m "
-                "carbody"
+                f"carbody.length = {self.length} m but its modes are for a {self.modes.length} m carbody"
             )
 
 
@@ -87,9 +86,7 @@ class Suspension:
     name: str = "suspension"
 
     def __post_init__(self):
-        object.__setattr__(
-            self, "stiffness", positive(f"{self.name}.stiffness", self.stiffness, "N/m")
-        )
+        object.__setattr__(self, "stiffness", positive(f"{self.name}.stiffness", self.stiffness, "N/m"))
         object.__setattr__(
             self,
             "damping",
@@ -132,8 +129,7 @@ class Equipment:
             )
         if int(self.n_mounts) != self.n_mounts or self.n_mounts < 1:
             raise ValueError(
-                f"equipment {self.name!r} n_mounts must be a positive integer, "
-                f"got {self.n_mounts!r}"
+                f"equipment {self.name!r} n_mounts must be a positive integer, got {self.n_mounts!r}"
             )
         object.__setattr__(self, "xi", float(self.xi))
 
@@ -186,8 +182,7 @@ class Vehicle:
         half = self.carbody.length / 2
         if lb >= half:
             raise ValueError(
-                f"bogie_half_distance = {lb} m puts the bogies outside the carbody "
-                f"(half length {half} m)"
+                f"bogie_half_distance = {lb} m puts the bogies outside the carbody (half length {half} m)"
             )
         if lw >= lb:
             raise ValueError(
@@ -222,9 +217,7 @@ class Vehicle:
         for e in self.equipment:
             if e.name == name:
                 return e
-        raise KeyError(
-            f"no equipment named {name!r}; the vehicle has {[e.name for e in self.equipment]}"
-        )
+        raise KeyError(f"no equipment named {name!r}; the vehicle has {[e.name for e in self.equipment]}")
 
     def with_equipment(self, *equipment: Equipment) -> Vehicle:
         """The same vehicle with the given equipment (none: the bare carbody)."""
@@ -234,7 +227,5 @@ class Vehicle:
         """The same vehicle with ``mount`` on the named unit (all units if ``name`` is None)."""
         if name is not None:
             self.unit(name)
-        eq = tuple(
-            replace(e, mount=mount) if name is None or e.name == name else e for e in self.equipment
-        )
+        eq = tuple(replace(e, mount=mount) if name is None or e.name == name else e for e in self.equipment)
         return replace(self, equipment=eq)

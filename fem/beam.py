@@ -49,12 +49,9 @@ class BeamSegment:
     def __post_init__(self):
         _check_positive("bending_stiffness", self.bending_stiffness, "N m²")
         _check_positive("mass_per_length", self.mass_per_length, "kg/m")
-        if not (np.isfinite(self.x_start) and np.isfinite(self.x_end)) or not (
-            self.x_start < self.x_end
-        ):
+        if not (np.isfinite(self.x_start) and np.isfinite(self.x_end)) or not (self.x_start < self.x_end):
             raise ValueError(
-                f"segment x_start must be below x_end (m), got x_start={self.x_start!r}, "
-                f"x_end={self.x_end!r}"
+                f"segment x_start must be below x_end (m), got x_start={self.x_start!r}, x_end={self.x_end!r}"
             )
 
 
@@ -101,14 +98,11 @@ class Beam:
         if abs(segs[0].x_start) > 1e-9 * self.length:
             raise ValueError(f"segments must start at x = 0 m, first starts at {segs[0].x_start} m")
         if abs(segs[-1].x_end - self.length) > 1e-9 * self.length:
-            raise ValueError(
-                f"segments must end at x = L = {self.length} m, last ends at {segs[-1].x_end} m"
-            )
+            raise ValueError(f"segments must end at x = L = {self.length} m, last ends at {segs[-1].x_end} m")
         for a, b in itertools.pairwise(segs):
             if abs(a.x_end - b.x_start) > 1e-9 * self.length:
                 raise ValueError(
-                    f"segments must be contiguous: one ends at {a.x_end} m, the next starts at "
-                    f"{b.x_start} m"
+                    f"segments must be contiguous: one ends at {a.x_end} m, the next starts at {b.x_start} m"
                 )
         object.__setattr__(self, "segments", tuple(segs))
         for lm in self.lumped_masses:
@@ -224,9 +218,7 @@ class BeamModel:
             ]
         cols = [self.w_dofs[e], self.slope_dofs[e], self.w_dofs[e + 1], self.slope_dofs[e + 1]]
         rows = np.tile(np.arange(len(x)), 4)
-        return sp.csr_matrix(
-            (np.concatenate(n), (rows, np.concatenate(cols))), shape=(len(x), self.n_dofs)
-        )
+        return sp.csr_matrix((np.concatenate(n), (rows, np.concatenate(cols))), shape=(len(x), self.n_dofs))
 
 
 @BilinearForm

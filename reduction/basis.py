@@ -215,7 +215,6 @@ class ModalBasis:
         rows = [f"{'mode':>4}  {'label':<14} {'f [Hz]':>10} {'zeta':>6}"]
         for k in range(self.n_modes):
             rows.append(
-                f"{k + 1:>4}  {self.labels[k]:<14} {self.f_hz[k]:>10.4f} "
-                f"{self.damping_ratio[k]:>6.3f}"
+                f"{k + 1:>4}  {self.labels[k]:<14} {self.f_hz[k]:>10.4f} {self.damping_ratio[k]:>6.3f}"
             )
         return "\n".join(rows)
