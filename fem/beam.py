@@ -114,6 +114,7 @@ class Beam:
     @classmethod
     def uniform(cls, length, bending_stiffness, mass_per_length, lumped_masses=()):
         """A beam with constant EI [N m²] and ρA [kg/m] over its length [m]."""
+        _check_positive("length", length, "m")
         return cls(
             length=float(length),
             segments=(BeamSegment(0.0, float(length), bending_stiffness, mass_per_length),),
@@ -261,7 +262,7 @@ def assemble_beam(beam: Beam, n_elements: int = 32) -> BeamModel:
     mesh = MeshLine(_mesh_nodes(beam, int(n_elements)))
     basis = Basis(mesh, ElementLineHermite())
     # properties at quadrature points; element-interior points never sit on a breakpoint
-    xq = basis.global_coordinates().value[0]
+    xq = np.asarray(basis.global_coordinates())[0]
     K = asm(_bending, basis, EI=beam.bending_stiffness_at(xq))
     M = asm(_inertia, basis, rhoA=beam.mass_per_length_at(xq))
     model = BeamModel(

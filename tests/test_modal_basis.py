@@ -1,0 +1,143 @@
+"""ModalBasis: analytical vs FE, normalisation, sign rule, sampling, files."""
+
+import json
+import subprocess
+import sys
+
+import meshio
+import numpy as np
+import pytest
+
+from fem import Beam, assemble_beam
+from reduction import (
+    ModalBasis,
+    beam_modal_basis,
+    euler_bernoulli_modes,
+    export_vtu,
+    load_modal_basis,
+    save_modal_basis,
+)
+
+L, EI, MC = 25.0, 2.8525e9, 21854.0
+POINTS = {"centre": 0.0, "bogie_1": 8.75, "bogie_2": -8.75, "mount": 3.3}
+
+
+@pytest.fixture(scope="module")
+def analytical():
+    return euler_bernoulli_modes(L, EI, MC / L, 4, points=POINTS)
+
+
+@pytest.fixture(scope="module")
+def fe():
+    return beam_modal_basis(assemble_beam(Beam.uniform(L, EI, MC / L), 64), 4, points=POINTS)
+
+
+def test_published_shape_values_with_modal_mass_equal_to_carbody_mass(analytical):
+    """model.md §1: ∫Y² = L, Y(0) = 2 (end), Y1(centre) = ∓1.21564, Y1(x/L = 0.15) = ±0.62399."""
+    Y = analytical.scaled_to_modal_mass(MC)
+    assert Y.modal_mass == pytest.approx([MC] * 4)
+    assert abs(Y.at([-L / 2])[0, 0]) == pytest.approx(2.0, rel=1e-9)
+    assert abs(Y.point("centre")[0]) == pytest.approx(1.21564, abs=1e-5)
+    assert Y.point("centre")[0] ** 2 == pytest.approx(1.47778, abs=2e-5)
+    assert abs(Y.point("bogie_1")[0]) == pytest.approx(0.62399, abs=1e-5)
+    assert abs(Y.point("bogie_1")[1]) == pytest.approx(0.23500, abs=1e-5)
+    assert abs(Y.point("centre")[2]) == pytest.approx(1.42238, abs=1e-5)
+    # ∫Y² dx = L by trapezoid on a fine grid
+    xi = np.linspace(-L / 2, L / 2, 4001)
+    Yx = Y.at(xi)
+    assert np.trapezoid(Yx**2, xi, axis=0) == pytest.approx([L] * 4, rel=1e-5)
+    # orthogonal to the rigid modes 1 and ξ
+    assert np.allclose(np.trapezoid(Yx, xi, axis=0), 0, atol=1e-5 * L)
+    assert np.allclose(np.trapezoid(Yx * xi[:, None], xi, axis=0), 0, atol=1e-5 * L**2)
+
+
+def test_sign_rule(analytical, fe):
+    for b in (analytical, fe):
+        c = b.point("centre")
+        lead = b.at([L / 2])[0]
+        assert c[0] > 0 and c[2] > 0  # symmetric modes positive at the centre
+        assert lead[1] > 0 and lead[3] > 0  # antisymmetric ones at the leading end
+
+
+def test_fe_basis_equals_analytical_basis(analytical, fe):
+    assert np.allclose(fe.f_hz, analytical.f_hz, rtol=2e-6)
+    xi = np.linspace(-L / 2, L / 2, 41)
+    A, F = analytical.at(xi), fe.at(xi)
+    assert np.max(np.abs(F - A)) < 1e-5 * np.max(np.abs(A))
+    for name in POINTS:
+        assert np.allclose(fe.point(name), analytical.point(name), rtol=0, atol=1e-5 * np.abs(A).max())
+    assert fe.labels == analytical.labels == ("VERT-BEND-1", "VERT-BEND-2", "VERT-BEND-3", "VERT-BEND-4")
+    assert fe.source["rigid_modes_found"] == 2
+
+
+def test_high_analytical_modes_do_not_lose_precision():
+    b = euler_bernoulli_modes(L, EI, MC / L, 10, n_stations=2001).scaled_to_modal_mass(MC)
+    xi = b.xi
+    assert np.allclose(np.trapezoid(b.shapes**2, xi, axis=0), L, rtol=1e-4)
+    assert np.allclose(np.abs(b.shapes[[0, -1]]), 2.0, rtol=1e-9)
+
+
+def test_fe_basis_can_keep_rigid_modes():
+    b = beam_modal_basis(assemble_beam(Beam.uniform(L, EI, MC / L), 16), 2, include_rigid=True)
+    assert b.labels[:2] == ("RIGID-1", "RIGID-2")
+    assert b.elastic().labels == ("VERT-BEND-1", "VERT-BEND-2")
+
+
+def test_hermite_interpolation_between_stations_is_exact_for_fe_shapes(fe):
+    coarse = beam_modal_basis(assemble_beam(Beam.uniform(L, EI, MC / L), 8), 2)
+    model = assemble_beam(Beam.uniform(L, EI, MC / L), 8)
+    xi = np.array([-11.1, -3.0, 0.77, 9.9])
+    # the FE field itself, evaluated through the FE operator, equals the basis interpolation
+    from reduction.modes import solve_free_free
+
+    sol = solve_free_free(model.stiffness, model.mass, 2, expected_rigid=2)
+    direct = model.interpolation(xi + L / 2) @ sol.vectors[:, 2:]
+    assert np.allclose(np.abs(coarse.at(xi)), np.abs(direct), rtol=1e-10)
+
+
+def test_save_load_round_trip(tmp_path, fe):
+    p = save_modal_basis(fe, tmp_path / "m.npz")
+    back = load_modal_basis(p)
+    for attr in ("f_hz", "xi", "shapes", "slopes", "modal_mass", "damping_ratio"):
+        assert np.array_equal(getattr(back, attr), getattr(fe, attr))
+    assert back.labels == fe.labels and back.points == fe.points and back.source == fe.source
+    with np.load(p, allow_pickle=False) as d:
+        header = json.loads(str(d["header"]))
+    assert header["units"]["f_hz"] == "Hz" and header["source"]["n_elements"] == 64
+    assert not list(tmp_path.glob(".*"))  # no temporary file left behind
+
+
+def test_load_rejects_foreign_files(tmp_path):
+    np.savez(tmp_path / "x.npz", a=np.ones(3))
+    with pytest.raises(ValueError, match="no header"):
+        load_modal_basis(tmp_path / "x.npz")
+    with pytest.raises(FileNotFoundError):
+        load_modal_basis(tmp_path / "missing.npz")
+
+
+def test_vtu_export(tmp_path, fe):
+    p = export_vtu(fe, tmp_path / "m.vtu")
+    mesh = meshio.read(p)
+    assert mesh.points.shape == (fe.xi.size, 3)
+    assert len(mesh.point_data) == fe.n_modes
+    first = next(iter(mesh.point_data.values()))
+    assert first.shape == (fe.xi.size, 3)
+    assert np.allclose(first[:, 2], fe.shapes[:, 0])
+
+
+def test_basis_errors(fe):
+    with pytest.raises(ValueError, match="outside the carbody"):
+        fe.at([13.0])
+    no_slopes = ModalBasis(fe.f_hz, fe.xi, fe.shapes, fe.modal_mass, fe.damping_ratio, fe.labels, L)
+    with pytest.raises(ValueError, match="no slopes"):
+        no_slopes.at([0.1234567])
+    with pytest.raises(ValueError, match="damping_ratio"):
+        fe.with_damping(-0.1)
+    with pytest.raises(KeyError, match="no named point"):
+        fe.point("roof")
+
+
+def test_coupling_imports_neither_fem_nor_skfem():
+    code = "import sys, coupling; bad = [m for m in ('fem', 'skfem') if m in sys.modules]; print(bad)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"
