@@ -7,7 +7,7 @@ Only a :class:`reduction.ModalBasis` comes in from the carbody side; nothing her
 from .assembly import VehicleModel, assemble
 from .eigen import DampedModes, damped_modes
 from .filtering import filter_frequencies
-from .frf import Extremum, FrequencyResponse, displacement_response, frequency_response
+from .frf import Extremum, FrequencyResponse, displacement_response, frequency_response, wheelset_response
 from .mounts import KelvinVoigt, Mount, Rigid, ThreeElement
 from .statespace import StateSpace
 from .vehicle import Bogie, Carbody, Equipment, Suspension, Vehicle
@@ -32,4 +32,5 @@ __all__ = [
     "displacement_response",
     "filter_frequencies",
     "frequency_response",
+    "wheelset_response",
 ]

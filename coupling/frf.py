@@ -142,8 +142,10 @@ def input_vector(model: VehicleModel, omega: np.ndarray, speed_m_s: float | None
     """E(ω) of shape (n_f, 4): ones (in phase) or e^{−iωτ_k} for speed [m/s]."""
     if speed_m_s is None:
         return np.ones((omega.size, 4), dtype=complex)
-    tau = model.vehicle.wheelset_delays(speed_m_s)
-    return np.exp(-1j * np.outer(omega, tau))
+    phase = np.outer(omega, model.vehicle.wheelset_delays(speed_m_s))
+    E = np.empty(phase.shape, dtype=complex)
+    E.real, E.imag = np.cos(phase), -np.sin(phase)
+    return E
 
 
 def _check_f(f_hz) -> np.ndarray:
@@ -153,34 +155,74 @@ def _check_f(f_hz) -> np.ndarray:
     return f
 
 
-def displacement_response(model: VehicleModel, f_hz, rows, speed_m_s=None, method="modal"):
-    """Displacement FRF of output ``rows`` (n_out, n_dofs) per metre of track input.
+_BLOCK = 1024  # frequencies per block in the modal FRF
 
-    Returns a complex array (n_out, n_f) [m/m]. See the module docstring for ``method``.
+
+def wheelset_response(model: VehicleModel, f_hz, rows, method="modal") -> np.ndarray:
+    """Displacement FRFs of output ``rows`` (n_out, n_dofs) to each wheelset input separately.
+
+    Returns a complex array (n_out, n_f, 4) [m/m]: column k is the response to a unit
+    displacement of wheelset k alone. See the module docstring for ``method``.
     """
     f = _check_f(f_hz)
-    if speed_m_s is not None:
-        speed_m_s = positive("speed", speed_m_s, "m/s")
     w = 2 * np.pi * f
-    E = input_vector(model, w, speed_m_s)
+    rows = np.atleast_2d(rows)
+    n_out = rows.shape[0]
     if method == "modal":
         ss = model.state_space
         lam, V, Vinv = ss.eigen
         RPV = rows @ ss.position @ V  # (n_out, ns)
-        W = E @ (Vinv @ ss.B0).T + (1j * w)[:, None] * (E @ (Vinv @ ss.B1).T)  # (n_f, ns)
-        return RPV @ (W / (1j * w[:, None] - lam[None, :])).T
+        # residues of every pole for each (output, wheelset), displacement and velocity input
+        R = np.concatenate(
+            [RPV[:, :, None] * (Vinv @ ss.B0)[None], RPV[:, :, None] * (Vinv @ ss.B1)[None]], axis=2
+        )  # (n_out, ns, 8)
+        R = R.transpose(1, 0, 2).reshape(lam.size, n_out * 8)
+        # A is real, so poles and residues come in conjugate pairs: summing each pair,
+        # R/(iω−λ) + R̄/(iω−λ̄) = (2iω Re R − 2 Re(R λ̄)) / (|λ|² − ω² − 2iω Re λ),
+        # halves the complex divisions and leaves real residue matrices.
+        tol = 1e-9 * np.abs(lam)
+        up, real = lam.imag > tol, np.abs(lam.imag) <= tol
+        lu, Ru = lam[up], R[up]
+        P, Q = 2 * Ru.real, 2 * (Ru * np.conj(lu)[:, None]).real
+        lr, Rr = lam[real].real, R[real].real
+        out = np.empty((n_out, f.size, 4), dtype=complex)
+        # blocks of frequencies keep the temporaries in cache; each block is vectorised
+        for lo in range(0, f.size, _BLOCK):
+            wb = w[lo : lo + _BLOCK]
+            g = 1.0 / ((np.abs(lu) ** 2)[None, :] - (wb**2)[:, None] - 2j * np.outer(wb, lu.real))
+            H = (1j * wb)[:, None] * (g @ P) - g @ Q
+            if lr.size:
+                H += (1.0 / (1j * wb[:, None] - lr[None, :])) @ Rr
+            H = H.reshape(wb.size, n_out, 8)
+            out[:, lo : lo + _BLOCK] = (H[..., :4] + (1j * wb)[:, None, None] * H[..., 4:]).transpose(1, 0, 2)
+        return out
     if method == "direct":
-        D = model.K[None] - (w**2)[:, None, None] * model.M[None] + (1j * w)[:, None, None] * model.C[None]
-        rhs = E @ model.Kw.T + (1j * w)[:, None] * (E @ model.Cw.T)  # (n_f, n)
-        q = np.linalg.solve(D, rhs[..., None])[..., 0]
-        return rows @ q.T
+        w3 = w[:, None, None]
+        D = model.K[None] - w3**2 * model.M[None] + 1j * w3 * model.C[None]
+        rhs = model.Kw[None] + 1j * w3 * model.Cw[None]  # (n_f, n, 4)
+        q = np.linalg.solve(D, rhs)  # (n_f, n, 4)
+        return np.einsum("od,fdk->ofk", rows, q)
     if method == "loop":
-        out = np.empty((rows.shape[0], f.size), dtype=complex)
+        out = np.empty((n_out, f.size, 4), dtype=complex)
         for i, wi in enumerate(w):
             D = model.K - wi**2 * model.M + 1j * wi * model.C
-            out[:, i] = rows @ np.linalg.solve(D, (model.Kw + 1j * wi * model.Cw) @ E[i])
+            out[:, i, :] = rows @ np.linalg.solve(D, model.Kw + 1j * wi * model.Cw)
         return out
     raise ValueError(f"method must be 'modal', 'direct' or 'loop', got {method!r}")
+
+
+def displacement_response(model: VehicleModel, f_hz, rows, speed_m_s=None, method="modal"):
+    """Displacement FRF of output ``rows`` (n_out, n_dofs) per metre of track input.
+
+    In phase (``speed_m_s=None``) or time-lagged at speed [m/s]. Returns a complex array
+    (n_out, n_f) [m/m]. See the module docstring for ``method``.
+    """
+    f = _check_f(f_hz)
+    if speed_m_s is not None:
+        speed_m_s = positive("speed", speed_m_s, "m/s")
+    E = input_vector(model, 2 * np.pi * f, speed_m_s)
+    H = wheelset_response(model, f, rows, method)
+    return np.einsum("ofk,fk->of", H, E)
 
 
 def frequency_response(

@@ -86,7 +86,9 @@ def test_piecewise_beam_with_equal_segments_equals_uniform_beam():
 
 def test_stiffer_middle_raises_first_bending_and_centre_mass_lowers_it():
     base = Beam.uniform(L, EI, RHOA)
-    stiff = Beam(L, (BeamSegment(0, 8, EI, RHOA), BeamSegment(8, 17, 3 * EI, RHOA), BeamSegment(17, L, EI, RHOA)))
+    stiff = Beam(
+        L, (BeamSegment(0, 8, EI, RHOA), BeamSegment(8, 17, 3 * EI, RHOA), BeamSegment(17, L, EI, RHOA))
+    )
     mass = Beam.uniform(L, EI, RHOA, (LumpedMass(L / 2, 3000.0),))
 
     def f1(beam):

@@ -1,0 +1,97 @@
+"""The carbody command line, end to end (the examples that are tests)."""
+
+import csv
+import json
+
+import numpy as np
+import pytest
+
+from cases.cli import main
+from reduction import load_modal_basis
+
+
+@pytest.fixture(scope="module")
+def paper_out(tmp_path_factory):
+    out = tmp_path_factory.mktemp("paper")
+    assert main(["paper", "--out", str(out), "--quiet"]) == 0
+    return out
+
+
+def test_paper_writes_every_file(paper_out):
+    for name in ("fig2.png", "fig12.png", "fig13.png", "frf_300kmh.csv", "summary.json", "report.md"):
+        assert (paper_out / name).stat().st_size > 500, name
+    assert not list(paper_out.glob(".*"))  # no temporary files left
+
+
+def test_paper_summary_contents(paper_out):
+    s = json.loads((paper_out / "summary.json").read_text())
+    assert s["case"] == "paper_set_a"
+    assert s["fig2"]["bending_rigid_hz"] == pytest.approx(9.5, rel=0.005)
+    assert set(s["fig2"]) == {
+        "bounce_hz",
+        "bending_bare_hz",
+        "bending_rigid_hz",
+        "elastic_lower_hz",
+        "elastic_upper_hz",
+    }
+    assert (
+        len(s["filter_300kmh_hz"]["carbody_bounce"]) == 5 and len(s["filter_300kmh_hz"]["bogie_pitch"]) == 2
+    )
+    assert s["filter_300kmh_hz"]["carbody_pitch"][1] == pytest.approx(9.5238, abs=1e-3)
+    for case in ("paper_set_a", "paper_set_b"):
+        for out in ("carbody_centre", "equipment"):
+            p = s["frf_300kmh"][case][out]
+            assert 4.0 <= p["peak_hz"] <= 20.0 and p["peak"] > 0
+    # the 300 km/h equipment resonance sits near the in-phase elastic lower peak, amplified
+    assert (
+        s["frf_300kmh"]["paper_set_a"]["equipment"]["peak"]
+        > s["frf_300kmh"]["paper_set_a"]["carbody_centre"]["peak"]
+    )
+    labels = [m["label"] for m in s["modes"]]
+    assert "equipment bounce" in labels and "carbody VERT-BEND-1" in labels
+    assert all(m["zeta"] > 0 for m in s["modes"])
+
+
+def test_paper_csv_matches_summary_peak(paper_out):
+    with open(paper_out / "frf_300kmh.csv") as fh:
+        rows = list(csv.reader(fh))
+    head, data = rows[0], np.array(rows[1:], dtype=float)
+    assert head[0] == "f_hz"
+    s = json.loads((paper_out / "summary.json").read_text())
+    band = (data[:, 0] >= 4) & (data[:, 0] <= 20)
+    grid_peak = data[band, 1].max()
+    assert grid_peak == pytest.approx(s["frf_300kmh"]["paper_set_a"]["carbody_centre"]["peak"], rel=1e-3)
+
+
+def test_report_shows_figures_and_stated_numbers(paper_out):
+    text = (paper_out / "report.md").read_text()
+    for fig in ("fig2.png", "fig12.png", "fig13.png"):
+        assert f"]({fig})" in text
+    assert "Table 2" in text and "| 10.3 |" in text and "| 8.35 |" in text
+
+
+def test_refine_command(tmp_path, capsys):
+    assert main(["refine", "--out", str(tmp_path), "--levels", "4"]) == 0
+    result = json.loads((tmp_path / "refine.json").read_text())
+    assert all(3.8 <= r <= 4.2 for r in result["fitted_rate"])
+    assert (tmp_path / "refine.png").stat().st_size > 1000
+    with open(tmp_path / "refine.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    assert [int(r["n_elements"]) for r in rows] == [8, 16, 32, 64]
+    assert "fitted rates" in capsys.readouterr().out
+
+
+def test_modes_command_writes_loadable_files(tmp_path):
+    assert main(["modes", "paper_set_a", "--n-modes", "3", "--out", str(tmp_path)]) == 0
+    b = load_modal_basis(tmp_path / "modes.npz")
+    assert b.n_modes == 3 and b.f_hz[0] == pytest.approx(10.2917, rel=1e-4)
+    assert (tmp_path / "modes.vtu").is_file()
+
+
+def test_bad_input_is_a_message_not_a_traceback(tmp_path, capsys):
+    assert main(["paper", "--case", "nope", "--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err
+    assert "carbody paper: error:" in err and "paper_set_a" in err
+    assert not (tmp_path / "x").exists()
+    assert main(["refine", "--levels", "1", "--out", str(tmp_path)]) == 2
+    assert "--levels" in capsys.readouterr().err
