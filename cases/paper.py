@@ -122,11 +122,9 @@ def reproduce(out_dir="out/paper", case=DEFAULT_CASE, others=OTHER_CASES, progre
     out.mkdir(parents=True, exist_ok=True)
     figures = {
         "fig2.png": lambda p: plots.fig2(figs2[default.name], p, title=default.description),
-        "fig12.png": lambda p: plots.frf_at_speed(
-            {n: f for n, f in frfs.items()}, "carbody_centre", p, speed_kmh, filt
-        ),
+        "fig12.png": lambda p: plots.frf_at_speed(frfs, "carbody_centre", p, speed_kmh, filt),
         "fig13.png": lambda p: plots.frf_at_speed(
-            {n: f for n, f in frfs.items()},
+            frfs,
             {n: cases[n].vehicle.equipment[0].name for n in cases},
             p,
             speed_kmh,
