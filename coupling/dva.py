@@ -257,6 +257,7 @@ def _hinf(mu, start: Design, kelvin_voigt: bool, starts=3) -> Design:
     """Numerical minimax of the peak from several starts (epigraph form, then a simplex polish)."""
 
     def unpack(x):
+        x = np.clip(x, lo, hi)  # stay within a factor e³ of the start in every parameter
         g, z = np.exp(x[0]), np.exp(x[1])
         a = np.inf if kelvin_voigt else np.exp(x[2])
         return g, z, a
@@ -267,6 +268,7 @@ def _hinf(mu, start: Design, kelvin_voigt: bool, starts=3) -> Design:
         return pk[0][1], pk[-1][1]
 
     x0 = [np.log(start.gamma), np.log(start.zeta)] + ([] if kelvin_voigt else [np.log(start.alpha)])
+    lo, hi = np.array(x0) - 3.0, np.array(x0) + 3.0
     best = None
     rng = np.random.default_rng(0)
     for k in range(starts):

@@ -1,0 +1,214 @@
+"""Absorber theory: fixed points, closed forms, numerical H∞, limits, vehicle-level tuning."""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from coupling import KelvinVoigt, Suspension, ThreeElement, assemble, dva, frequency_response
+from coupling import design as D
+
+MUS = (0.01, 0.02, 0.05, 0.1, 0.2, 0.3)
+
+
+def test_single_mode_response_matches_the_closed_form_modulus():
+    """model.md §5: |H|² = (A² + 4ζ²λ²B²)/(C² + 4ζ²λ²E²) for the three-element absorber."""
+    lam = np.linspace(0.3, 2.0, 57)
+    mu, g, a, z = 0.12, 0.8, 1.1, 0.27
+    A = a * g * (g**2 - lam**2)
+    B = (1 + a) * g**2 - lam**2
+    C = a * g * ((1 - lam**2) * (g**2 - lam**2) - mu * g**2 * lam**2)
+    E = (1 - lam**2) * ((1 + a) * g**2 - lam**2) - mu * (1 + a) * g**2 * lam**2
+    ref = np.sqrt((A**2 + 4 * z**2 * lam**2 * B**2) / (C**2 + 4 * z**2 * lam**2 * E**2))
+    assert np.allclose(np.abs(dva.amplification(lam, mu, g, z, a)), ref, rtol=1e-12)
+
+
+@pytest.mark.parametrize("mu", [0.02, 0.1, 0.25])
+@pytest.mark.parametrize(("gamma", "alpha"), [(0.8, 1.2), (0.9, 0.5), (0.7, 2.5), (0.85, np.inf)])
+def test_curves_for_all_dampings_cross_at_the_fixed_points(mu, gamma, alpha):
+    lam, h = dva.fixed_points(mu, gamma, alpha)
+    assert lam.size == (2 if np.isinf(alpha) else 3)
+    for z in (0.05, 0.1, 0.3, 0.4, 1.0, 5.0):
+        assert np.allclose(np.abs(dva.amplification(lam, mu, gamma, z, alpha)), h, rtol=1e-9)
+    # and they are not damping-invariant elsewhere
+    off = lam[0] * 1.05
+    vals = [abs(dva.amplification(off, mu, gamma, z, alpha)) for z in (0.1, 0.4)]
+    assert abs(vals[0] - vals[1]) > 1e-3 * vals[0]
+
+
+@pytest.mark.parametrize("mu", MUS)
+def test_three_element_tuning_makes_the_three_heights_equal(mu):
+    g, a, height = dva.three_element_tuning(mu)
+    lam, h = dva.fixed_points(mu, g, a)
+    assert np.allclose(h, height, rtol=1e-9)
+    r = np.sqrt(mu / (1 + mu))
+    assert np.allclose(
+        lam**2, [1 - np.sqrt(mu * (2 + mu)) / (1 + mu), 1 / (1 + mu), 1 + np.sqrt(mu * (2 + mu)) / (1 + mu)]
+    )
+    assert height == pytest.approx(1 / r)
+
+
+def test_reference_values_of_the_three_element_fixed_point_design():
+    """model.md §5 table (two independent scripts): γ, α, ζ (equal peaks), peak."""
+    table = {
+        0.02: (0.91821, 0.32566, 0.13559, 10.001),
+        0.05: (0.86288, 0.55826, 0.20761, 6.249),
+        0.10: (0.79686, 0.86332, 0.28164, 4.394),
+        0.20: (0.70223, 1.37980, 0.37276, 3.126),
+        0.30: (0.63222, 1.84900, 0.43221, 2.589),
+    }
+    for mu, (g, a, z, p) in table.items():
+        d = dva.three_element_fixed_point(mu)
+        assert (d.gamma, d.alpha, d.zeta) == pytest.approx((g, a, z), abs=6e-6)
+        assert d.peak == pytest.approx(p, abs=6e-4)
+
+
+@pytest.mark.parametrize("mu", MUS)
+def test_equal_peaks_at_the_optimal_damping(mu):
+    d = dva.three_element_fixed_point(mu)
+    pk = dva.resonance_peaks(mu, d.gamma, d.zeta, d.alpha)
+    assert len(pk) == 2
+    assert pk[0][1] == pytest.approx(pk[1][1], rel=1e-9)
+    # the resonant peaks sit above the invariant height (the fixed-point design is a quasi-optimum)
+    assert d.peak > dva.three_element_tuning(mu)[2]
+
+
+@pytest.mark.parametrize("mu", MUS)
+def test_den_hartog_and_the_exact_kelvin_voigt_optimum(mu):
+    dh = dva.den_hartog(mu)
+    assert dh.gamma == pytest.approx(1 / (1 + mu))
+    assert dh.zeta == pytest.approx(np.sqrt(3 * mu / (8 * (1 + mu))))
+    lam, h = dva.fixed_points(mu, dh.gamma)
+    assert h[0] == pytest.approx(h[1], rel=1e-9)
+    assert h[0] == pytest.approx(np.sqrt(1 + 2 / mu), rel=1e-9)  # Den Hartog's fixed-point height
+    num = dva.kelvin_voigt_hinf(mu)
+    exact = dva.kelvin_voigt_hinf_exact(mu)  # Nishihara & Asami, J. Vib. Acoust. 124 (2002) 576
+    assert num.gamma == pytest.approx(exact.gamma, rel=1e-5)
+    assert num.zeta == pytest.approx(exact.zeta, rel=1e-4)
+    assert num.peak == pytest.approx(exact.peak, rel=1e-8)
+    assert num.peak < dh.peak
+    pk = dva.resonance_peaks(mu, num.gamma, num.zeta)
+    assert pk[0][1] == pytest.approx(pk[1][1], rel=1e-6)
+
+
+@pytest.fixture(scope="module")
+def hinf_three_element():
+    return {mu: dva.three_element_hinf(mu) for mu in MUS}
+
+
+@pytest.mark.parametrize("mu", MUS)
+def test_numerical_three_element_optimum_beats_closed_form_and_kelvin_voigt(mu, hinf_three_element):
+    num = hinf_three_element[mu]
+    fp = dva.three_element_fixed_point(mu)
+    kv = dva.kelvin_voigt_hinf_exact(mu)
+    assert num.peak < fp.peak
+    assert num.peak < kv.peak
+    pk = dva.resonance_peaks(mu, num.gamma, num.zeta, num.alpha)
+    assert pk[0][1] == pytest.approx(pk[1][1], rel=1e-5)  # a minimax optimum has equal peaks
+    assert abs(dva.peak(mu, num.gamma * 1.01, num.zeta, num.alpha)) > num.peak
+
+
+def test_series_stiffness_to_infinity_recovers_kelvin_voigt():
+    mu, g, z = 0.1, 0.9, 0.18
+    lam = np.linspace(0.5, 1.6, 301)
+    kv = dva.amplification(lam, mu, g, z)
+    te = dva.amplification(lam, mu, g, z, 1e9)
+    assert np.allclose(te, kv, rtol=1e-7)
+    assert dva.peak(mu, g, z, 1e9) == pytest.approx(dva.peak(mu, g, z), rel=1e-7)
+    lam_kv, h_kv = dva.fixed_points(mu, g)
+    lam_te, h_te = dva.fixed_points(mu, g, 1e9)
+    assert np.allclose(lam_te[[0, 1]], lam_kv, rtol=1e-6)  # R runs off to infinity
+
+
+def test_design_formula_reproduces_the_reference_table3():
+    """model.md §8 (eq. 64, ω_b = 2π·10.3 rad/s, 3000 kg on 4 mounts, μ_e = 0.2029)."""
+    w = 2 * np.pi * 10.3
+    kv = dva.den_hartog(0.2029).mount_values(3000, w, 4)
+    assert kv["k_n_per_m"] == pytest.approx(2.171e6, rel=1e-3)
+    assert kv["c_ns_per_m"] == pytest.approx(20.30e3, rel=1e-3)
+    te = dva.three_element_fixed_point(0.2029).mount_values(3000, w, 4)
+    assert te["k_n_per_m"] == pytest.approx(1.539e6, rel=1e-3)
+    assert te["kb_n_per_m"] == pytest.approx(2.145e6, rel=1e-3)
+    assert te["c_ns_per_m"] == pytest.approx(25.47e3, rel=1e-3)
+
+
+def test_mass_ratio_of_the_paper_vehicle_and_off_centre_mounts(set_a):
+    v = set_a.vehicle
+    mr = D.mass_ratio(v, "equipment")
+    assert mr.phi**2 == pytest.approx(1.4778, rel=1e-4)
+    assert mr.mu_e == pytest.approx(0.2029, rel=1e-3)
+    assert mr.mu_refined == pytest.approx(0.1784, rel=1e-3)
+    unit = v.equipment[0]
+    off = v.with_equipment(replace(unit, xi=6.0))
+    assert D.mass_ratio(off, "equipment").mu_e < 0.5 * mr.mu_e
+
+
+def test_vehicle_designs_lower_the_300kmh_equipment_peak(set_a):
+    v = set_a.vehicle
+    obj = D.PeakObjective(v, "equipment", speeds_m_s=(300 / 3.6,))
+    original = obj(v.equipment[0].mount)
+    for kind in D.KINDS:
+        mount, design, _ = D.design_mount(v, "equipment", kind, refined=True)
+        assert obj(mount) < 0.8 * original
+        tuned = D.tune_vehicle(obj, kind)
+        assert tuned.peak <= tuned.start_peak
+        assert tuned.n_evaluations > 10
+
+
+def test_vehicle_tuning_in_the_single_mode_limit_recovers_the_single_mode_optimum(set_a):
+    """Carbody rigid motion frozen, a vanishing undamped secondary, a rigid undamped primary
+    and no structural damping: the equipment acts on one undamped bending mode under a
+    frequency-independent modal force, which is the single-mode problem; the vehicle-level
+    displacement optimum must then be the single-mode H∞ optimum."""
+    v = set_a.vehicle
+    body = replace(v.carbody, mass=1e12, pitch_inertia=1e14, modes=v.carbody.modes.with_damping(0.0))
+    v = replace(
+        v, carbody=body, secondary=Suspension(1e3, 0.0, "secondary"), primary=Suspension(1e10, 0.0, "primary")
+    )
+    mr = D.mass_ratio(v, "equipment")
+    m = v.equipment[0].mass
+    obj = D.PeakObjective(v, "equipment", quantity="displacement", df_hz=0.005)
+    for kind, ref in (
+        ("kelvin_voigt", dva.kelvin_voigt_hinf_exact(mr.mu_e)),
+        ("three_element", dva.three_element_hinf(mr.mu_e)),
+    ):
+        t = D.tune_vehicle(obj, kind)
+        wa = np.sqrt(t.mount.k / m)
+        assert wa / mr.omega_r == pytest.approx(ref.gamma, rel=3e-3)
+        assert t.mount.c / (2 * m * wa) == pytest.approx(ref.zeta, rel=1e-2)
+        if kind == "three_element":
+            assert t.mount.kb / t.mount.k == pytest.approx(ref.alpha, rel=1e-2)
+
+
+def test_three_element_vehicle_peak_vs_series_stiffness_falls_then_rises(set_a):
+    """Fig. 5: with k and c of the closed-form design, the carbody peak first falls with k_b
+    (the damper starts to work), then rises toward the Kelvin–Voigt value."""
+    v = set_a.vehicle
+    mount, _, _ = D.design_mount(v, "equipment", "three_element")
+    obj = D.PeakObjective(v, "equipment", speeds_m_s=(300 / 3.6,))
+    kbs = mount.k * np.geomspace(0.05, 100, 25)
+    peaks = np.array([obj(ThreeElement(mount.k, mount.c, kb)) for kb in kbs])
+    i = int(np.argmin(peaks))
+    assert 0 < i < len(kbs) - 1
+    assert peaks[0] > 1.2 * peaks[i] and peaks[-1] > 1.02 * peaks[i]
+    kv = obj(KelvinVoigt(mount.k, mount.c))
+    assert peaks[-1] == pytest.approx(kv, rel=0.02)
+
+
+def test_bad_design_input():
+    with pytest.raises(ValueError, match="mass ratio"):
+        dva.den_hartog(-0.1)
+    with pytest.raises(ValueError, match="outside the absorber range"):
+        dva.three_element_fixed_point(1.5)
+    with pytest.raises(ValueError, match="kind"):
+        D.single_mode_design(0.1, "hydraulic", "hinf")
+
+
+def test_design_mounts_change_the_vehicle(set_a):
+    v = set_a.vehicle
+    mount, design, mr = D.design_mount(v, "equipment", "three_element", "hinf")
+    m = assemble(v.with_mount(mount))
+    frf = frequency_response(m, np.linspace(5, 15, 200))
+    assert "equipment damper node" in m.dofs
+    assert frf.peak("equipment").value > 0
+    assert isinstance(mount, ThreeElement) and mount.kb / mount.k == pytest.approx(design.alpha)
