@@ -78,7 +78,7 @@ def test_den_hartog_and_the_exact_kelvin_voigt_optimum(mu):
     dh = dva.den_hartog(mu)
     assert dh.gamma == pytest.approx(1 / (1 + mu))
     assert dh.zeta == pytest.approx(np.sqrt(3 * mu / (8 * (1 + mu))))
-    lam, h = dva.fixed_points(mu, dh.gamma)
+    _lam, h = dva.fixed_points(mu, dh.gamma)
     assert h[0] == pytest.approx(h[1], rel=1e-9)
     assert h[0] == pytest.approx(np.sqrt(1 + 2 / mu), rel=1e-9)  # Den Hartog's fixed-point height
     num = dva.kelvin_voigt_hinf(mu)
@@ -115,8 +115,8 @@ def test_series_stiffness_to_infinity_recovers_kelvin_voigt():
     te = dva.amplification(lam, mu, g, z, 1e9)
     assert np.allclose(te, kv, rtol=1e-7)
     assert dva.peak(mu, g, z, 1e9) == pytest.approx(dva.peak(mu, g, z), rel=1e-7)
-    lam_kv, h_kv = dva.fixed_points(mu, g)
-    lam_te, h_te = dva.fixed_points(mu, g, 1e9)
+    lam_kv, _h_kv = dva.fixed_points(mu, g)
+    lam_te, _h_te = dva.fixed_points(mu, g, 1e9)
     assert np.allclose(lam_te[[0, 1]], lam_kv, rtol=1e-6)  # R runs off to infinity
 
 
@@ -148,7 +148,7 @@ def test_vehicle_designs_lower_the_300kmh_equipment_peak(set_a):
     obj = D.PeakObjective(v, "equipment", speeds_m_s=(300 / 3.6,))
     original = obj(v.equipment[0].mount)
     for kind in D.KINDS:
-        mount, design, _ = D.design_mount(v, "equipment", kind, refined=True)
+        mount, _design, _ = D.design_mount(v, "equipment", kind, refined=True)
         assert obj(mount) < 0.8 * original
         tuned = D.tune_vehicle(obj, kind)
         assert tuned.peak <= tuned.start_peak
@@ -206,7 +206,7 @@ def test_bad_design_input():
 
 def test_design_mounts_change_the_vehicle(set_a):
     v = set_a.vehicle
-    mount, design, mr = D.design_mount(v, "equipment", "three_element", "hinf")
+    mount, design, _mr = D.design_mount(v, "equipment", "three_element", "hinf")
     m = assemble(v.with_mount(mount))
     frf = frequency_response(m, np.linspace(5, 15, 200))
     assert "equipment damper node" in m.dofs
