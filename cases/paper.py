@@ -1,4 +1,4 @@
-"""Reproduction of the seed paper: Fig. 2, Table 2, Figs 12–13 (original mounts).
+"""Reproduction of the seed paper: Figs 2, 4, 5, 7–14, Tables 2 and 3.
 
 ``reproduce(out_dir)`` computes everything first, then writes the figures, ``frf_300kmh.csv``,
 ``summary.json`` and ``report.md``; each file is written under a temporary name and renamed
@@ -19,12 +19,14 @@ from coupling import (
     Rigid,
     assemble,
     damped_modes,
+    dva,
     filter_frequencies,
     frequency_response,
 )
+from coupling import design as D
 from reduction.io import atomic_write
 
-from . import plots, report
+from . import absorber, plots, report
 from .vehicle_file import VehicleCase, load_vehicle, speed_m_s
 
 DEFAULT_CASE = "paper_set_a"
@@ -87,7 +89,7 @@ def _peaks_300(frf: FrequencyResponse, equipment: str) -> dict:
 def reproduce(out_dir="out/paper", case=DEFAULT_CASE, others=OTHER_CASES, progress=True) -> dict:
     """Run the paper reproduction and write its files to ``out_dir``. Returns the summary."""
     names = [case, *[c for c in others if c != case]]
-    steps = tqdm(total=3 * len(names) + 2, desc="carbody paper", disable=not progress)
+    steps = tqdm(total=3 * len(names) + 7, desc="carbody paper", disable=not progress)
     cases, figs2, frfs = {}, {}, {}
     for name in names:
         c = load_vehicle(name)
@@ -100,9 +102,37 @@ def reproduce(out_dir="out/paper", case=DEFAULT_CASE, others=OTHER_CASES, progre
     default = cases[next(iter(cases))]
     v = default.vehicle
     speed_kmh = float(default.paper.get("speed_kmh", 300.0))
-    filt = filter_frequencies(speed_m_s(speed_kmh), v.bogie_half_distance, v.half_wheelbase)
+    V = speed_m_s(speed_kmh)
+    filt = filter_frequencies(V, v.bogie_half_distance, v.half_wheelbase)
     modes = damped_modes(assemble(v))
     eq_name = v.equipment[0].name
+
+    # absorber design (Figs 4, 5, 7–11, 14, Table 3)
+    mr = D.mass_ratio(v, eq_name)
+    hinf = absorber.hinf_table()
+    steps.update()
+    t3 = absorber.table3(v, eq_name, V, F_HZ)
+    steps.update()
+    kb = absorber.kb_sweep(v, eq_name, V, F_HZ)
+    mass = absorber.mass_sweep(v, eq_name, V, F_HZ)
+    opt = absorber.optimum_vs_mass_ratio()
+    steps.update()
+    d_fp = dva.three_element_fixed_point(mr.mu_e)
+    d_hinf = dva.three_element_hinf(mr.mu_e)
+    d_dh = dva.den_hartog(mr.mu_e)
+    d_kv = dva.kelvin_voigt_hinf(mr.mu_e)
+    schemes = {
+        "original mount": "original",
+        "optimal Kelvin–Voigt (closed form)": "kelvin_voigt",
+        "optimal three-element (closed form)": "three_element",
+    }
+    frf_schemes = {
+        label: frequency_response(
+            assemble(v.with_mount(t3.schemes[key]["mount"], eq_name)), F_HZ, equipment=True, speed_m_s=V
+        )
+        for label, key in schemes.items()
+    }
+    steps.update()
 
     summary = {
         "case": default.name,
@@ -113,23 +143,76 @@ def reproduce(out_dir="out/paper", case=DEFAULT_CASE, others=OTHER_CASES, progre
         "frf_300kmh": {n: _peaks_300(frfs[n], cases[n].vehicle.equipment[0].name) for n in cases},
         "frf_300kmh_minima_hz": [e.f_hz for e in frfs[default.name].minima("carbody_centre", (0.5, 30.0))],
         "modes": modes.to_rows(),
-        "paper_stated": {k: val for k, val in default.paper.items()},
+        "dva": {
+            "definitions": "mu_e = (m_e/m_c) phi^2 with modal mass m_c; gamma = omega_a/omega_r, "
+            "omega_a^2 = k/m_a; alpha = kb/k; zeta = c/(2 m_a omega_a); peak = max |X/X_st|",
+            "mass_ratio": {
+                "phi_at_mount": mr.phi,
+                "mu": mr.mu,
+                "mu_e": mr.mu_e,
+                "mu_refined": mr.mu_refined,
+                "target_mode_hz": mr.omega_r / (2 * np.pi),
+            },
+            "hinf_table": hinf,
+            "table3": t3.to_summary(),
+            "at_case_mu_e": {
+                "kelvin_voigt_den_hartog": d_dh.to_dict(),
+                "kelvin_voigt_hinf": d_kv.to_dict(),
+                "three_element_fixed_point": d_fp.to_dict(),
+                "three_element_hinf": d_hinf.to_dict(),
+            },
+        },
+        "paper_stated": dict(default.paper),
         "cases": {n: {"description": c.description, "file": c.path.name} for n, c in cases.items()},
     }
     steps.update()
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    mu = mr.mu_e
     figures = {
         "fig2.png": lambda p: plots.fig2(figs2[default.name], p, title=default.description),
-        "fig12.png": lambda p: plots.frf_at_speed(frfs, "carbody_centre", p, speed_kmh, filt),
-        "fig13.png": lambda p: plots.frf_at_speed(
-            frfs,
-            {n: cases[n].vehicle.equipment[0].name for n in cases},
+        "fig4.png": lambda p: plots.fig4(t3.schemes["three_element"]["mount"], p),
+        "fig5.png": lambda p: plots.fig5(kb, p),
+        "fig7.png": lambda p: plots.fixed_point_curves(
+            mu,
+            d_fp.gamma,
+            d_fp.alpha,
             p,
-            speed_kmh,
-            None,
+            f"Fig. 7 — fixed points P, Q, R at the optimal tuning (μ_e = {mu:.4f})",
         ),
+        "fig8.png": lambda p: plots.fixed_point_curves(
+            mu,
+            1.05 * d_fp.gamma,
+            0.6 * d_fp.alpha,
+            p,
+            f"Fig. 8 — fixed points of a detuned absorber (γ = 1.05 γ_opt, α = 0.6 α_opt, μ_e = {mu:.4f})",
+        ),
+        "fig9.png": lambda p: plots.design_curves(
+            mu,
+            {"three-element, fixed point (closed form)": d_fp, "three-element, numerical H∞": d_hinf},
+            p,
+            f"Fig. 9 — closed-form vs numerical optimum (μ_e = {mu:.4f})",
+        ),
+        "fig10.png": lambda p: plots.design_curves(
+            mu,
+            {
+                "Kelvin–Voigt, Den Hartog": d_dh,
+                "three-element, fixed point": d_fp,
+                "Kelvin–Voigt, H∞": d_kv,
+                "three-element, H∞": d_hinf,
+            },
+            p,
+            f"Fig. 10 — Kelvin–Voigt vs three-element at equal μ_e = {mu:.4f} and position",
+        ),
+        "fig11.png": lambda p: plots.fig11(opt, p),
+        "fig12.png": lambda p: plots.schemes_at_speed(
+            frf_schemes, "carbody_centre", p, speed_kmh, "Fig. 12 — carbody centre", filt
+        ),
+        "fig13.png": lambda p: plots.schemes_at_speed(
+            frf_schemes, eq_name, p, speed_kmh, "Fig. 13 — equipment"
+        ),
+        "fig14.png": lambda p: plots.fig14(hinf, opt, mass, p),
     }
     for fname, draw in figures.items():
         atomic_write(out / fname, draw)

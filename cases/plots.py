@@ -63,3 +63,165 @@ def refinement(study, path):
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=8)
     _save(fig, path)
+
+
+def _lam():
+    import numpy as np
+
+    return np.linspace(0.4, 1.8, 1500)
+
+
+def fig4(mount, path):
+    """Influence coefficient c_eq/c of the Maxwell branch vs frequency for several k_b."""
+    import numpy as np
+
+    from coupling import ThreeElement
+
+    f = np.linspace(0.0, 20.0, 400)
+    fig, ax = plt.subplots(figsize=(6.5, 4.0))
+    for r in (0.25, 0.5, 1.0, 2.0, 5.0, 20.0):
+        m = ThreeElement(mount.k, mount.c, r * mount.kb)
+        ax.plot(
+            f,
+            m.equivalent_damping(2 * np.pi * f) / m.c,
+            label=f"k_b = {r:g} × design ({r * mount.kb / 1e6:.2f} MN/m)",
+        )
+    ax.set_xlabel("frequency [Hz]")
+    ax.set_ylabel("c_eq / c")
+    ax.set_title(
+        f"Fig. 4 — influence coefficient of the series stiffness (c = {mount.c / 1e3:.1f} kN s/m)",
+        fontsize=10,
+    )
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    _save(fig, path)
+
+
+def fig5(sweep, path):
+    """Vehicle FRF peaks vs k_b/k (k, c fixed)."""
+    fig, ax = plt.subplots(figsize=(6.5, 4.0))
+    ax.semilogx(sweep["kb_over_k"], sweep["carbody"], label="carbody centre")
+    ax.semilogx(sweep["kb_over_k"], sweep["equipment"], label="equipment")
+    ax.axhline(
+        sweep["kelvin_voigt"]["carbody_centre"]["peak"], ls=":", color="C0", label="carbody, k_b → ∞ (KV)"
+    )
+    ax.axhline(
+        sweep["kelvin_voigt"]["equipment"]["peak"], ls=":", color="C1", label="equipment, k_b → ∞ (KV)"
+    )
+    ax.set_xlabel("k_b / k")
+    ax.set_ylabel("FRF peak, 4–20 Hz [(m/s²)/m]")
+    ax.set_title(
+        "Fig. 5 — effect of the series stiffness (300 km/h, k and c of the closed-form design)", fontsize=9
+    )
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    _save(fig, path)
+
+
+def fixed_point_curves(mu, gamma, alpha, path, title):
+    """|X/X_st| for several ζ with the fixed points P, Q, R marked (Figs 7–8)."""
+    import numpy as np
+
+    from coupling import dva
+
+    lam = _lam()
+    fig, ax = plt.subplots(figsize=(6.5, 4.2))
+    for z in (0.0, 0.1, 0.2, 0.3, 0.4, 1e6):
+        h = np.abs(dva.amplification(lam, mu, gamma, z, alpha))
+        ax.plot(lam, np.minimum(h, 30), label="ζ → ∞" if z > 1e3 else f"ζ = {z:g}")
+    lp, hp = dva.fixed_points(mu, gamma, alpha)
+    ax.plot(lp, hp, "ko", label="P, Q, R")
+    for lab, x, y in zip("PQR", lp, hp, strict=False):
+        ax.annotate(lab, (x, y), textcoords="offset points", xytext=(0, 6), ha="center")
+    ax.set_ylim(0, min(30, 3 * hp.max()))
+    ax.set_xlabel("λ = ω/ω_r")
+    ax.set_ylabel("|X / X_st|")
+    ax.set_title(title, fontsize=9)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    _save(fig, path)
+
+
+def design_curves(mu, designs, path, title):
+    """|X/X_st| of several dimensionless designs {label: Design} (Figs 9–10)."""
+    import numpy as np
+
+    from coupling import dva
+
+    lam = _lam()
+    fig, ax = plt.subplots(figsize=(6.5, 4.2))
+    for label, d in designs.items():
+        ax.plot(
+            lam,
+            np.abs(dva.amplification(lam, mu, d.gamma, d.zeta, d.alpha)),
+            label=f"{label}: peak {d.peak:.3f}",
+        )
+    ax.set_xlabel("λ = ω/ω_r")
+    ax.set_ylabel("|X / X_st|")
+    ax.set_title(title, fontsize=9)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    _save(fig, path)
+
+
+def fig11(opt, path):
+    """Optimum parameters vs μ_e."""
+    fig, axs = plt.subplots(1, 3, figsize=(10, 3.6))
+    mu = opt["mu_e"]
+    axs[0].plot(mu, opt["three_element"]["gamma"], label="three-element")
+    axs[0].plot(mu, opt["kelvin_voigt"]["gamma"], "--", label="Kelvin–Voigt (Den Hartog)")
+    axs[0].set_ylabel("γ_opt")
+    axs[1].plot(mu, opt["three_element"]["zeta"], label="three-element")
+    axs[1].plot(mu, opt["kelvin_voigt"]["zeta"], "--", label="Kelvin–Voigt")
+    axs[1].set_ylabel("ζ_opt")
+    axs[2].plot(mu, opt["three_element"]["alpha"])
+    axs[2].set_ylabel("α_opt = k_b/k")
+    for ax in axs:
+        ax.set_xlabel("μ_e")
+        ax.grid(alpha=0.3)
+    axs[0].legend(fontsize=8)
+    fig.suptitle("Fig. 11 — optimum parameters vs effective mass ratio", fontsize=10)
+    _save(fig, path)
+
+
+def fig14(table, opt, sweep, path):
+    """Peak amplitude vs mass ratio: single-mode designs and the vehicle at 300 km/h."""
+    fig, axs = plt.subplots(1, 2, figsize=(10, 3.8))
+    mus = [r["mu_e"] for r in table]
+    for key, label, st in (
+        ("kelvin_voigt_den_hartog", "KV, Den Hartog", "s--"),
+        ("kelvin_voigt_hinf", "KV, H∞", "o--"),
+        ("three_element_fixed_point", "3E, fixed point", "s-"),
+        ("three_element_hinf", "3E, H∞", "o-"),
+    ):
+        axs[0].semilogy(mus, [r[key]["peak"] for r in table], st, label=label)
+    axs[0].set_xlabel("μ_e")
+    axs[0].set_ylabel("max |X/X_st|")
+    axs[0].set_title("single-mode system", fontsize=9)
+    axs[1].plot(sweep["mu"], sweep["kelvin_voigt"], "s--", label="KV, closed form")
+    axs[1].plot(sweep["mu"], sweep["three_element"], "o-", label="3E, closed form")
+    axs[1].set_xlabel("μ = m_e / m_c")
+    axs[1].set_ylabel("carbody-centre peak [(m/s²)/m]")
+    axs[1].set_title("vehicle, 300 km/h", fontsize=9)
+    for ax in axs:
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=8)
+    fig.suptitle("Fig. 14 — FRF amplitude vs mass ratio", fontsize=10)
+    _save(fig, path)
+
+
+def schemes_at_speed(frfs, output, path, speed_kmh, title, filters=None):
+    """One output's FRF for several mount schemes {label: FrequencyResponse} (Figs 12–13)."""
+    fig, ax = plt.subplots(figsize=(7.5, 4.2))
+    for label, frf in frfs.items():
+        ax.plot(frf.f_hz, frf.magnitude(output), label=label)
+    if filters is not None:
+        for k, f in enumerate(filters["carbody_bounce"]):
+            ax.axvline(f, color="0.6", lw=0.8, ls=":", label="bounce filter frequencies" if k == 0 else None)
+    ax.set_xlim(0, 25)
+    ax.set_xlabel("frequency [Hz]")
+    ax.set_ylabel(f"{output} acceleration [(m/s²)/m]")
+    ax.set_title(f"{title}, time-lagged input at {speed_kmh:g} km/h", fontsize=10)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    _save(fig, path)

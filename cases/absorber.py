@@ -1,0 +1,177 @@
+"""The paper's absorber part: Figs 4, 5, 7–11, 14, Table 3 and the H∞ table.
+
+Everything is computed here as plain data; :mod:`cases.plots` draws it and
+:mod:`cases.paper` writes it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from coupling import KelvinVoigt, ThreeElement, assemble, dva, frequency_response
+from coupling import design as D
+from coupling.vehicle import Vehicle
+
+HINF_MUS = (0.01, 0.02, 0.05, 0.1, 0.2, 0.3)
+PEAK_BAND_HZ = (4.0, 20.0)
+#: Frequency band of the vehicle-level tuning, as multiples of the target-mode frequency.
+TUNING_BAND = np.array([0.7, 1.6])
+
+
+def hinf_table(mus=HINF_MUS) -> list[dict]:
+    """Den Hartog, KV H∞, three-element fixed-point and three-element H∞ designs per μ_e."""
+    rows = []
+    for mu in mus:
+        rows.append(
+            {
+                "mu_e": mu,
+                "kelvin_voigt_den_hartog": dva.den_hartog(mu).to_dict(),
+                "kelvin_voigt_hinf": dva.kelvin_voigt_hinf(mu).to_dict(),
+                "kelvin_voigt_exact_nishihara_asami": dva.kelvin_voigt_hinf_exact(mu).to_dict(),
+                "three_element_fixed_point": dva.three_element_fixed_point(mu).to_dict(),
+                "three_element_hinf": dva.three_element_hinf(mu).to_dict(),
+            }
+        )
+    return rows
+
+
+def vehicle_peaks(vehicle: Vehicle, equipment: str, mount, speed_m_s, f_hz) -> dict:
+    """Acceleration FRF peaks [(m/s²)/m] at a speed: carbody centre and equipment in 4–20 Hz,
+    and the carbody centre in the bending band ``TUNING_BAND``·f_r of the target mode."""
+    frf = frequency_response(assemble(vehicle.with_mount(mount, equipment)), f_hz, speed_m_s=speed_m_s)
+    f_r = D.mass_ratio(vehicle, equipment).omega_r / (2 * np.pi)
+    out = {}
+    for key, name, band in (
+        ("carbody_centre", "carbody_centre", PEAK_BAND_HZ),
+        ("equipment", equipment, PEAK_BAND_HZ),
+        ("carbody_centre_bending_band", "carbody_centre", tuple(TUNING_BAND * f_r)),
+    ):
+        p = frf.peak(name, band)
+        out[key] = {"peak_hz": p.f_hz, "peak": p.value}
+    return out
+
+
+def _per_mount(mount, n) -> dict:
+    if not isinstance(mount, KelvinVoigt | ThreeElement):
+        return {}
+    d = {"k_n_per_m": mount.k / n, "c_ns_per_m": mount.c / n}
+    if isinstance(mount, ThreeElement):
+        d["kb_n_per_m"] = mount.kb / n
+    return d
+
+
+@dataclass(frozen=True)
+class Table3:
+    """Mount designs for one equipment unit and the vehicle FRF peaks they give."""
+
+    schemes: dict  # name -> {"mount": mount, "method": str, "per_mount": dict, "peaks": dict}
+    mass_ratio: D.MassRatio
+    n_mounts: int
+
+    def to_summary(self) -> dict:
+        orig = self.schemes["original"]["peaks"]
+        out = {
+            "n_mounts": self.n_mounts,
+            "mu_e": self.mass_ratio.mu_e,
+            "mu_refined": self.mass_ratio.mu_refined,
+            "target_mode_hz": self.mass_ratio.omega_r / (2 * np.pi),
+        }
+        for name, s in self.schemes.items():
+            entry = dict(s["per_mount"])
+            entry["method"] = s["method"]
+            entry["peaks_300kmh"] = s["peaks"]
+            entry["reduction_pct"] = {k: 100 * (1 - s["peaks"][k]["peak"] / orig[k]["peak"]) for k in orig}
+            out[name] = entry
+        return out
+
+
+def table3(vehicle: Vehicle, equipment: str, speed_m_s: float, f_hz, tune=True) -> Table3:
+    """The paper's Table 3: closed-form designs (μ_e = μφ²), plus refined and vehicle-tuned ones.
+
+    ``kelvin_voigt`` and ``three_element`` are the paper's method (Den Hartog with μ_e, and the
+    three-element fixed-point design); ``*_refined`` use the free–free μ'; ``*_vehicle`` are
+    tuned on the vehicle's carbody-centre FRF peak at the speed in the band
+    ``TUNING_BAND``·f_r around the target mode, from the refined designs.
+    """
+    unit = vehicle.unit(equipment)
+    n = unit.n_mounts
+    schemes = {
+        "original": {"mount": unit.mount, "method": "vehicle file (original mount)"},
+    }
+    for kind in D.KINDS:
+        m, _, mr = D.design_mount(vehicle, equipment, kind, "closed-form", refined=False)
+        schemes[kind] = {"mount": m, "method": f"closed form, mu_e = {mr.mu_e:.4f}"}
+        m, _, mr = D.design_mount(vehicle, equipment, kind, "closed-form", refined=True)
+        schemes[f"{kind}_refined"] = {
+            "mount": m,
+            "method": f"closed form, free-free mu' = {mr.mu_refined:.4f}",
+        }
+    if tune:
+        # the band around the target mode: below 0.7 f_r the carbody peak belongs to the
+        # rigid-body/bogie hump that no absorber can move, and the minimax would be flat there
+        f_r = D.mass_ratio(vehicle, equipment).omega_r / (2 * np.pi)
+        obj = D.PeakObjective(vehicle, equipment, speeds_m_s=(speed_m_s,), band_hz=TUNING_BAND * f_r)
+        for kind in D.KINDS:
+            t = D.tune_vehicle(obj, kind, start=schemes[f"{kind}_refined"]["mount"])
+            schemes[f"{kind}_vehicle"] = {
+                "mount": t.mount,
+                "method": f"vehicle-tuned carbody-centre peak in {obj.band_hz[0]:.2f}-{obj.band_hz[1]:.2f} Hz "
+                f"({t.n_evaluations} evaluations)",
+            }
+    for s in schemes.values():
+        s["per_mount"] = _per_mount(s["mount"], n)
+        s["peaks"] = vehicle_peaks(vehicle, equipment, s["mount"], speed_m_s, f_hz)
+    return Table3(schemes, D.mass_ratio(vehicle, equipment), n)
+
+
+def kb_sweep(vehicle: Vehicle, equipment: str, speed_m_s: float, f_hz, ratios=None) -> dict:
+    """Fig. 5: vehicle peaks vs k_b/k with k, c of the three-element closed-form design."""
+    mount, _, _ = D.design_mount(vehicle, equipment, "three_element")
+    ratios = np.geomspace(0.05, 100.0, 40) if ratios is None else np.asarray(ratios)
+    car, eq = [], []
+    for r in ratios:
+        p = vehicle_peaks(vehicle, equipment, ThreeElement(mount.k, mount.c, r * mount.k), speed_m_s, f_hz)
+        car.append(p["carbody_centre"]["peak"])
+        eq.append(p["equipment"]["peak"])
+    kv = vehicle_peaks(vehicle, equipment, KelvinVoigt(mount.k, mount.c), speed_m_s, f_hz)
+    return {
+        "kb_over_k": ratios,
+        "carbody": np.array(car),
+        "equipment": np.array(eq),
+        "kelvin_voigt": kv,
+        "mount": mount,
+    }
+
+
+def mass_sweep(vehicle: Vehicle, equipment: str, speed_m_s: float, f_hz, masses=None) -> dict:
+    """Fig. 14: carbody-centre FRF peak vs equipment mass ratio for the closed-form designs."""
+    from dataclasses import replace
+
+    vehicle.unit(equipment)  # fails early with the known names
+    masses = np.linspace(500.0, 6000.0, 12) if masses is None else np.asarray(masses)
+    out = {"mu": masses / vehicle.carbody.mass, "kelvin_voigt": [], "three_element": [], "mu_e": []}
+    for m in masses:
+        v = vehicle.with_equipment(
+            *[replace(e, mass=m) if e.name == equipment else e for e in vehicle.equipment]
+        )
+        for kind in D.KINDS:
+            mount, _, mr = D.design_mount(v, equipment, kind, "closed-form", refined=False)
+            out[kind].append(vehicle_peaks(v, equipment, mount, speed_m_s, f_hz)["carbody_centre"]["peak"])
+        out["mu_e"].append(mr.mu_e)
+    return {k: np.asarray(v) for k, v in out.items()}
+
+
+def optimum_vs_mass_ratio(mus=None) -> dict:
+    """Fig. 11: closed-form optimum parameters vs μ_e (Den Hartog and three-element)."""
+    mus = np.linspace(0.01, 0.3, 30) if mus is None else np.asarray(mus)
+    fp = [dva.three_element_fixed_point(m) for m in mus]
+    dh = [dva.den_hartog(m) for m in mus]
+    return {
+        "mu_e": mus,
+        "three_element": {
+            k: np.array([getattr(d, k) for d in fp]) for k in ("gamma", "alpha", "zeta", "peak")
+        },
+        "kelvin_voigt": {k: np.array([getattr(d, k) for d in dh]) for k in ("gamma", "zeta", "peak")},
+    }
