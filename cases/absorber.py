@@ -175,3 +175,51 @@ def optimum_vs_mass_ratio(mus=None) -> dict:
         },
         "kelvin_voigt": {k: np.array([getattr(d, k) for d in dh]) for k in ("gamma", "zeta", "peak")},
     }
+
+
+def design_rows(vehicle: Vehicle, equipment: str, method: str, speed_m_s=None, refined=False, f_hz=None):
+    """Designs of both mount types for ``carbody design``: one dict per scheme, plus the mounts.
+
+    ``method``: 'closed-form', 'hinf' (single-mode numerical H∞) or 'vehicle' (tuned on the
+    vehicle's carbody-centre peak in the bending band, from the refined closed-form design).
+    Peaks are evaluated with the time-lagged input at ``speed_m_s`` (in phase if None).
+    """
+    if method not in ("closed-form", "hinf", "vehicle"):
+        raise ValueError(f"--method must be closed-form, hinf or vehicle, got {method!r}")
+    f_hz = np.arange(0.1, 30.0, 0.005) if f_hz is None else f_hz
+    unit = vehicle.unit(equipment)
+    mr = D.mass_ratio(vehicle, equipment)
+    mounts = {"original": (unit.mount, None, "vehicle file")}
+    for kind in D.KINDS:
+        if method == "vehicle":
+            f_r = mr.omega_r / (2 * np.pi)
+            obj = D.PeakObjective(
+                vehicle,
+                equipment,
+                speeds_m_s=None if speed_m_s is None else (speed_m_s,),
+                band_hz=TUNING_BAND * f_r,
+            )
+            t = D.tune_vehicle(obj, kind)
+            mounts[kind] = (t.mount, None, f"vehicle-tuned ({t.n_evaluations} evaluations)")
+        else:
+            m, design, _ = D.design_mount(vehicle, equipment, kind, method, refined=refined)
+            mounts[kind] = (m, design, f"{method}{', refined' if refined else ''}")
+    rows, frfs = [], {}
+    m_abs = mr.reduced_mass if refined else unit.mass
+    for name, (mount, design, how) in mounts.items():
+        peaks = vehicle_peaks(vehicle, equipment, mount, speed_m_s, f_hz)
+        row = {"scheme": name, "method": how, **_per_mount(mount, unit.n_mounts)}
+        if isinstance(mount, KelvinVoigt | ThreeElement):
+            wa = np.sqrt(mount.k / m_abs)
+            row["gamma"] = wa / mr.omega_r
+            row["zeta"] = mount.c / (2 * m_abs * wa)
+            row["alpha"] = mount.kb / mount.k if isinstance(mount, ThreeElement) else None
+        row["single_mode_peak"] = None if design is None else design.peak
+        for k, p in peaks.items():
+            row[f"{k}_peak"] = p["peak"]
+            row[f"{k}_peak_hz"] = p["peak_hz"]
+        rows.append(row)
+        frfs[name] = frequency_response(
+            assemble(vehicle.with_mount(mount, equipment)), f_hz, equipment=[equipment], speed_m_s=speed_m_s
+        )
+    return rows, frfs, mr

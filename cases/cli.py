@@ -5,6 +5,8 @@ Sub-commands::
     carbody paper  [--case NAME|FILE] [--out DIR]
     carbody refine [VEHICLE] [--model eb] [--levels N] [--start N] [--out DIR]
     carbody modes  VEHICLE [--model eb|analytical] [--n-modes N] [--elements N] [--out DIR]
+    carbody design VEHICLE [--equipment NAME] [--method closed-form|hinf|vehicle] [--speed KMH]
+                   [--refined] [--out DIR]
 """
 
 from __future__ import annotations
@@ -15,6 +17,8 @@ import json
 import sys
 import time
 from pathlib import Path
+
+import numpy as np
 
 from reduction.io import atomic_write
 
@@ -111,6 +115,68 @@ def _cmd_modes(args) -> int:
     return 0
 
 
+def _cmd_design(args) -> int:
+    from .absorber import design_rows
+    from .plots import schemes_at_speed
+    from .vehicle_file import load_vehicle, speed_m_s
+
+    case = load_vehicle(args.vehicle)
+    v = case.vehicle
+    if not v.equipment:
+        raise ValueError(f"{case.path}: the vehicle has no equipment to design mounts for")
+    name = args.equipment or v.equipment[0].name
+    v.unit(name)
+    speed = None if args.speed is None else speed_m_s(args.speed)
+    rows, frfs, mr = design_rows(v, name, args.method, speed, refined=args.refined)
+    out = Path(args.out)
+    fields = sorted({k for r in rows for k in r}, key=lambda k: (k != "scheme", k != "method", k))
+
+    def write_csv(tmp):
+        with open(tmp, "w", newline="") as fh:
+            w = csv.DictWriter(fh, fieldnames=fields)
+            w.writeheader()
+            w.writerows(rows)
+
+    result = {
+        "case": case.name,
+        "equipment": name,
+        "method": args.method,
+        "refined": args.refined,
+        "speed_kmh": args.speed,
+        "mass_ratio": {"phi": mr.phi, "mu": mr.mu, "mu_e": mr.mu_e, "mu_refined": mr.mu_refined},
+        "target_mode_hz": mr.omega_r / (2 * np.pi),
+        "designs": rows,
+    }
+    atomic_write(out / "designs.csv", write_csv)
+    atomic_write(out / "designs.json", lambda p: Path(p).write_text(json.dumps(result, indent=2)))
+    where = "in-phase input" if speed is None else f"{args.speed:g} km/h"
+    for output, fname in (("carbody_centre", "design_carbody.png"), (name, "design_equipment.png")):
+        atomic_write(
+            out / fname,
+            lambda p, o=output: schemes_at_speed(frfs, o, p, args.speed or 0, f"designs, {where}"),
+        )
+    print(
+        f"{case.name}, equipment {name!r}: mu_e = {mr.mu_e:.4f}, mu' = {mr.mu_refined:.4f}, f_r = {mr.omega_r / 2 / np.pi:.3f} Hz"
+    )
+    print(
+        f"{'scheme':<15} {'k [kN/m]':>9} {'kb [kN/m]':>10} {'c [kNs/m]':>10} {'gamma':>7} {'zeta':>7} {'carbody':>9} {'equipment':>10}"
+    )
+    for r in rows:
+        kb = r.get("kb_n_per_m")
+        print(
+            f"{r['scheme']:<15} {r.get('k_n_per_m', float('nan')) / 1e3:>9.1f} "
+            f"{'-' if kb is None else f'{kb / 1e3:.1f}':>10} {r.get('c_ns_per_m', float('nan')) / 1e3:>10.2f} "
+            f"{r.get('gamma', float('nan')):>7.4f} {r.get('zeta', float('nan')):>7.4f} "
+            f"{r['carbody_centre_peak']:>9.1f} {r['carbody_centre_bending_band_peak']:>9.1f} {r['equipment_peak']:>10.1f}"
+        )
+    print(
+        f"per-mount values ({v.unit(name).n_mounts} mounts); FRF peaks in (m/s²)/m, {where}: carbody centre "
+        "and equipment in 4–20 Hz, carbody centre in the bending band 0.7–1.6 f_r"
+    )
+    print(f"wrote {out}/designs.csv, designs.json, design_carbody.png, design_equipment.png")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="carbody",
@@ -132,6 +198,15 @@ def build_parser() -> argparse.ArgumentParser:
     pr.add_argument("--start", type=int, default=8, help="elements at the coarsest level")
     pr.add_argument("--out", default="out/refine", help="output folder")
     pr.set_defaults(func=_cmd_refine)
+
+    pd = sub.add_parser("design", help="absorber designs for an equipment's mounts")
+    pd.add_argument("vehicle", help="vehicle file or case name")
+    pd.add_argument("--equipment", default=None, help="equipment name (default: the first)")
+    pd.add_argument("--method", default="closed-form", help="closed-form, hinf or vehicle")
+    pd.add_argument("--speed", type=float, default=None, help="speed [km/h] of the time-lagged input")
+    pd.add_argument("--refined", action="store_true", help="free-free refinement (mu', reduced mass)")
+    pd.add_argument("--out", default="out/design", help="output folder")
+    pd.set_defaults(func=_cmd_design)
 
     pm = sub.add_parser("modes", help="carbody modes: table, NPZ and VTU files")
     pm.add_argument("vehicle", help="vehicle file or case name")

@@ -81,10 +81,12 @@ def paper_report(summary: dict, cases: dict) -> str:
         lines.append(f"| {n} | {c['peak_hz']:.3f} | {c['peak']:.1f} | {e['peak_hz']:.3f} | {e['peak']:.1f} |")
     lines += [
         "",
-        "Peaks are the maxima of |H| in 4–20 Hz. The paper's curves for the optimal",
-        "Kelvin–Voigt and three-element mounts and its 60.5 % / 59.3 % reductions belong to the",
-        "absorber design and are not part of this report.",
+        "Peaks are the maxima of |H| in 4–20 Hz with the original mounts; the figures add the",
+        "closed-form optimal mounts of Table 3 for the default case.",
         "",
+    ]
+    lines += dva_section(summary)
+    lines += [
         f"## Damped modes of `{default}` (original mounts)",
         "",
         "| f [Hz] | damped f [Hz] | ζ | dominant DOF |",
@@ -94,3 +96,100 @@ def paper_report(summary: dict, cases: dict) -> str:
         lines.append(f"| {m['f_hz']:.3f} | {m['f_damped_hz']:.3f} | {m['zeta']:.3f} | {m['label']} |")
     lines.append("")
     return "\n".join(lines)
+
+
+SCHEME_TEXT = {
+    "original": "original (vehicle file)",
+    "kelvin_voigt": "Kelvin–Voigt, Den Hartog with μ_e (paper's method)",
+    "three_element": "three-element, fixed points with μ_e (paper's method)",
+    "kelvin_voigt_refined": "Kelvin–Voigt, Den Hartog with free–free μ'",
+    "three_element_refined": "three-element, fixed points with free–free μ'",
+    "kelvin_voigt_vehicle": "Kelvin–Voigt, tuned on the vehicle",
+    "three_element_vehicle": "three-element, tuned on the vehicle",
+}
+PAPER_REDUCTION = {"kelvin_voigt": 60.5, "three_element": 59.3}  # [S] equipment FRF max at 300 km/h
+
+
+def _f(x, scale=1e3, fmt=".1f"):
+    return "–" if x is None else f"{x / scale:{fmt}}"
+
+
+def dva_section(summary: dict) -> list[str]:
+    """Absorber design: H∞ table, Table 3, Figs 4, 5, 7–11, 14."""
+    d = summary["dva"]
+    mr, t3 = d["mass_ratio"], d["table3"]
+    lines = [
+        "## Absorber design (Figs 4, 5, 7–11, 14; Table 3)",
+        "",
+        f"Definitions: {d['definitions']}.",
+        "",
+        f"Default case: φ at the mount = {mr['phi_at_mount']:.4f} (modal mass = carbody mass), "
+        f"μ = {mr['mu']:.4f}, μ_e = {mr['mu_e']:.4f}, free–free μ' = {mr['mu_refined']:.4f}, "
+        f"target mode {mr['target_mode_hz']:.3f} Hz.",
+        "",
+        "### Single-mode optima (peak = max |X/X_st|, force on the undamped primary)",
+        "",
+        "| μ_e | KV Den Hartog γ / ζ / peak | KV H∞ γ / ζ / peak | 3E fixed point γ / α / ζ / peak | 3E H∞ γ / α / ζ / peak |",
+        "|---|---|---|---|---|",
+    ]
+    for r in d["hinf_table"]:
+        a, b = r["kelvin_voigt_den_hartog"], r["kelvin_voigt_hinf"]
+        c, e = r["three_element_fixed_point"], r["three_element_hinf"]
+        lines.append(
+            f"| {r['mu_e']:g} | {a['gamma']:.4f} / {a['zeta']:.4f} / {a['peak']:.3f} "
+            f"| {b['gamma']:.4f} / {b['zeta']:.4f} / {b['peak']:.3f} "
+            f"| {c['gamma']:.4f} / {c['alpha']:.4f} / {c['zeta']:.4f} / {c['peak']:.3f} "
+            f"| {e['gamma']:.4f} / {e['alpha']:.4f} / {e['zeta']:.4f} / {e['peak']:.3f} |"
+        )
+    lines += [
+        "",
+        "The numerical Kelvin–Voigt optimum is checked against the exact closed form of Nishihara &",
+        "Asami (J. Vib. Acoust. 124, 2002, 576–582); the three-element fixed-point design follows",
+        "Asami & Nishihara (J. Vib. Acoust. 124, 2002, 583–592) with ζ from equal resonance peaks",
+        "(solved by root finding). The paper's own closed forms were lost with its equations.",
+        "",
+        f"### Table 3 — mounts for {t3['n_mounts']} mounts (per mount) and the {summary['speed_kmh']:g} km/h FRF peaks",
+        "",
+        "The paper's Table 3 values were lost; these follow from eq. (64) with this case's data.",
+        "",
+        "| scheme | k [kN/m] | k_b [kN/m] | c [kN s/m] | carbody 4–20 Hz | carbody, bending band | equipment | equipment reduction | paper's reduction |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for key, text in SCHEME_TEXT.items():
+        if key not in t3:
+            continue
+        s = t3[key]
+        pk = s["peaks_300kmh"]
+        red = s["reduction_pct"]["equipment"]
+        paper = PAPER_REDUCTION.get(key)
+        lines.append(
+            f"| {text} | {_f(s.get('k_n_per_m'))} | {_f(s.get('kb_n_per_m'))} | {_f(s.get('c_ns_per_m'), fmt='.2f')} "
+            f"| {pk['carbody_centre']['peak']:.1f} | {pk['carbody_centre_bending_band']['peak']:.1f} "
+            f"| {pk['equipment']['peak']:.1f} | {red:.1f} % | {'–' if paper is None else f'{paper} %'} |"
+        )
+    lines += [
+        "",
+        "FRF peaks in (m/s²)/m. The bending band is 0.7–1.6 × the target-mode frequency; below it the",
+        "carbody peak at 300 km/h is the rigid-body/bogie hump near 5 Hz, which no absorber moves.",
+        "The vehicle-tuned designs minimise the carbody-centre peak in that band only; they leave the",
+        "equipment freer (see its column). The paper's reductions come from its SIMPACK model, not",
+        "from this planar model.",
+        "",
+        "![Fig. 4](fig4.png)",
+        "",
+        "![Fig. 5](fig5.png)",
+        "",
+        "![Fig. 7](fig7.png)",
+        "",
+        "![Fig. 8](fig8.png)",
+        "",
+        "![Fig. 9](fig9.png)",
+        "",
+        "![Fig. 10](fig10.png)",
+        "",
+        "![Fig. 11](fig11.png)",
+        "",
+        "![Fig. 14](fig14.png)",
+        "",
+    ]
+    return lines

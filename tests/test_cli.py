@@ -95,3 +95,49 @@ def test_bad_input_is_a_message_not_a_traceback(tmp_path, capsys):
     assert not (tmp_path / "x").exists()
     assert main(["refine", "--levels", "1", "--out", str(tmp_path)]) == 2
     assert "--levels" in capsys.readouterr().err
+
+
+def test_paper_absorber_summary(paper_out):
+    d = json.loads((paper_out / "summary.json").read_text())["dva"]
+    assert [r["mu_e"] for r in d["hinf_table"]] == [0.01, 0.02, 0.05, 0.1, 0.2, 0.3]
+    for r in d["hinf_table"]:
+        assert set(r["kelvin_voigt_hinf"]) == {"gamma", "zeta", "peak"}
+        assert set(r["three_element_hinf"]) == {"gamma", "alpha", "zeta", "peak"}
+        assert r["three_element_hinf"]["peak"] < r["three_element_fixed_point"]["peak"]
+    t3 = d["table3"]
+    assert set(t3["kelvin_voigt"]) >= {"k_n_per_m", "c_ns_per_m"}
+    assert set(t3["three_element"]) >= {"k_n_per_m", "kb_n_per_m", "c_ns_per_m"}
+    # per mount, 3000 kg on 4 mounts, first bending at 10.29 Hz (model.md §8 used 10.3 Hz)
+    assert t3["three_element"]["k_n_per_m"] == pytest.approx(1.539e6 * (10.2917 / 10.3) ** 2, rel=2e-3)
+    for scheme in ("kelvin_voigt", "three_element"):
+        assert t3[scheme]["reduction_pct"]["equipment"] > 30
+        assert (
+            t3[scheme]["peaks_300kmh"]["carbody_centre"]["peak"]
+            < t3["original"]["peaks_300kmh"]["carbody_centre"]["peak"]
+        )
+    for fig in ("fig4", "fig5", "fig7", "fig8", "fig9", "fig10", "fig11", "fig14"):
+        assert (paper_out / f"{fig}.png").stat().st_size > 1000
+
+
+@pytest.mark.parametrize("method", ["closed-form", "hinf", "vehicle"])
+def test_design_command(tmp_path, method):
+    assert main(["design", "paper_set_a", "--method", method, "--speed", "300", "--out", str(tmp_path)]) == 0
+    res = json.loads((tmp_path / "designs.json").read_text())
+    rows = {r["scheme"]: r for r in res["designs"]}
+    assert set(rows) == {"original", "kelvin_voigt", "three_element"}
+    assert rows["three_element"]["kb_n_per_m"] > 0
+    assert (
+        rows["three_element"]["carbody_centre_bending_band_peak"]
+        < rows["original"]["carbody_centre_bending_band_peak"]
+    )
+    for f in ("designs.csv", "design_carbody.png", "design_equipment.png"):
+        assert (tmp_path / f).is_file()
+
+
+def test_design_command_errors(tmp_path, capsys):
+    assert main(["design", "paper_set_a", "--equipment", "pump", "--out", str(tmp_path)]) == 2
+    assert "no equipment named 'pump'" in capsys.readouterr().err
+    assert main(["design", "paper_set_a", "--speed", "0", "--out", str(tmp_path)]) == 2
+    assert "km/h" in capsys.readouterr().err
+    assert main(["design", "paper_set_a", "--method", "guess", "--out", str(tmp_path)]) == 2
+    assert "--method" in capsys.readouterr().err
