@@ -223,3 +223,20 @@ def design_rows(vehicle: Vehicle, equipment: str, method: str, speed_m_s=None, r
             assemble(vehicle.with_mount(mount, equipment)), f_hz, equipment=[equipment], speed_m_s=speed_m_s
         )
     return rows, frfs, mr
+
+
+def position_sweep(vehicle: Vehicle, equipment: str, xis=(0.0, 2.0, 4.0, 6.0, 8.0, 10.0)) -> list[dict]:
+    """μ_e of the unit moved along the carbody: the mode value, and so the absorber, falls off-centre."""
+    from dataclasses import replace
+
+    half = vehicle.carbody.length / 2
+    rows = []
+    for xi in xis:
+        if abs(xi) > half:
+            continue
+        v = vehicle.with_equipment(
+            *[replace(e, xi=xi) if e.name == equipment else e for e in vehicle.equipment]
+        )
+        mr = D.mass_ratio(v, equipment)
+        rows.append({"xi_m": float(xi), "phi": mr.phi, "mu_e": mr.mu_e, "mu_refined": mr.mu_refined})
+    return rows

@@ -154,6 +154,7 @@ def reproduce(out_dir="out/paper", case=DEFAULT_CASE, others=OTHER_CASES, progre
                 "target_mode_hz": mr.omega_r / (2 * np.pi),
             },
             "hinf_table": hinf,
+            "position": absorber.position_sweep(v, eq_name),
             "table3": t3.to_summary(),
             "at_case_mu_e": {
                 "kelvin_voigt_den_hartog": d_dh.to_dict(),

@@ -127,6 +127,12 @@ def dva_section(summary: dict) -> list[str]:
         f"μ = {mr['mu']:.4f}, μ_e = {mr['mu_e']:.4f}, free–free μ' = {mr['mu_refined']:.4f}, "
         f"target mode {mr['target_mode_hz']:.3f} Hz.",
         "",
+        "Mount position: the effective mass ratio falls with φ² off-centre:",
+        "",
+        "| ξ_e [m] | " + " | ".join(f"{r['xi_m']:g}" for r in d["position"]) + " |",
+        "|---|" + "---|" * len(d["position"]),
+        "| μ_e | " + " | ".join(f"{r['mu_e']:.4f}" for r in d["position"]) + " |",
+        "",
         "### Single-mode optima (peak = max |X/X_st|, force on the undamped primary)",
         "",
         "| μ_e | KV Den Hartog γ / ζ / peak | KV H∞ γ / ζ / peak | 3E fixed point γ / α / ζ / peak | 3E H∞ γ / α / ζ / peak |",
