@@ -1,0 +1,183 @@
+"""Time-domain response of the vehicle model: exact discretisation with a first-order hold.
+
+The state equation ṡ = A s + B₀ u + B₁ u̇ (Maxwell nodes included, see
+:mod:`coupling.statespace`) is integrated exactly for wheelset inputs u that are linear between
+samples (first-order hold, FOH; u̇ is then constant on each step)::
+
+    s_{k+1} = Φ s_k + Γ_a u_k + Γ_b u_{k+1},   Φ = e^{A Δt}
+    Γ_b = (Ψ₁ B₀ + Ψ₀ B₁)/Δt,   Γ_a = Ψ₀ B₀ − Γ_b,
+    Ψ₀ = ∫₀^Δt e^{Aσ} dσ,   Ψ₁ = ∫₀^Δt e^{Aσ}(Δt − σ) dσ
+
+(Φ, Ψ₀ and Ψ₁ from one matrix exponential of an augmented matrix). In the eigenbasis of A the
+recurrence decouples into first-order filters η_{k+1} = e^{λΔt} η_k + g_k, which
+``scipy.signal.lfilter`` runs over the whole record at once.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg as la
+from scipy.signal import lfilter
+
+from .assembly import VehicleModel
+from .checks import positive
+from .frf import _outputs
+
+
+@dataclass(frozen=True)
+class TimeResponse:
+    """Accelerations [m/s²] at named outputs.
+
+    Attributes
+    ----------
+    t : ndarray, shape (n_t,)
+        Time [s].
+    names : tuple of str
+    acceleration : ndarray, shape (n_outputs, n_t)
+    displacement : ndarray, shape (n_outputs, n_t)
+        Displacement [m] of the same outputs.
+    """
+
+    t: np.ndarray
+    names: tuple[str, ...]
+    acceleration: np.ndarray
+    displacement: np.ndarray
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        if name not in self.names:
+            raise KeyError(f"no output {name!r}; outputs are {self.names}")
+        return self.acceleration[self.names.index(name)]
+
+    @property
+    def fs(self) -> float:
+        return 1.0 / float(self.t[1] - self.t[0])
+
+    def rms(self, name: str) -> float:
+        """RMS acceleration [m/s²] of output ``name``."""
+        a = self[name]
+        return float(np.sqrt(np.mean(a**2)))
+
+
+class TimeSolver:
+    """Exact FOH discretisation of a vehicle model at a fixed step, built once, run many times.
+
+    Parameters
+    ----------
+    model : VehicleModel
+    dt : float
+        Time step [s].
+    points : dict of str to float, optional
+        Carbody output points ξ [m] (default: the carbody centre).
+    equipment : True or sequence of str
+        Equipment outputs (True: all units).
+
+    Examples
+    --------
+    >>> solver = TimeSolver(model, dt=1e-3)               # doctest: +SKIP
+    >>> res = solver.run(u)   # u: (4, n_t) wheelset displacements [m]  # doctest: +SKIP
+    """
+
+    def __init__(self, model: VehicleModel, dt: float, *, points=None, equipment=True):
+        self.model = model
+        self.dt = positive("dt", dt, "s")
+        self.names, rows = _outputs(model, points, equipment)
+        ss = model.state_space
+        A, B0, B1 = ss.A, ss.B0, ss.B1
+        n = A.shape[0]
+        aug = np.zeros((3 * n, 3 * n))
+        aug[:n, :n] = A * dt
+        aug[:n, n : 2 * n] = np.eye(n) * dt
+        aug[n : 2 * n, 2 * n :] = np.eye(n)
+        E = la.expm(aug)
+        Phi, Psi0, Psi1 = E[:n, :n], E[:n, n : 2 * n], E[:n, 2 * n :] * dt
+        self.Phi = Phi
+        self.Gamma_b = (Psi1 @ B0 + Psi0 @ B1) / dt
+        self.Gamma_a = Psi0 @ B0 - self.Gamma_b
+        lam, V, Vinv = ss.eigen
+        self._lam, self._V, self._Vinv = lam, V, Vinv
+        self._pole = np.exp(lam * dt)
+        self._Ga = Vinv @ self.Gamma_a
+        self._Gb = Vinv @ self.Gamma_b
+        # outputs: displacement = R P s; acceleration = R P_a ṡ (massive DOFs), ṡ = A s + B0 u + B1 u̇
+        P = ss.position
+        self._disp = rows @ P
+        acc_rows = np.zeros((rows.shape[0], n))
+        vel = ss.velocity_rows
+        # acceleration of the massive DOFs is the derivative of their velocity states
+        sel = np.zeros((model.n_dofs, n))
+        sel[ss.massive, vel] = 1.0
+        acc_rows = rows @ sel
+        if np.any(np.abs(rows[:, model.massless]) > 0):
+            raise ValueError("outputs must not involve the massless Maxwell nodes")
+        self._acc_A = acc_rows @ A
+        self._acc_B0 = acc_rows @ B0
+        self._acc_B1 = acc_rows @ B1
+
+    def run(self, u: np.ndarray, *, method: str = "modal") -> TimeResponse:
+        """Response to wheelset displacements ``u`` [m], shape (4, n_t), from rest (s = 0).
+
+        ``method="modal"`` runs the decoupled filters (fast); ``"loop"`` the plain recurrence
+        (a reference for tests and benchmarks).
+        """
+        u = np.asarray(u, dtype=float)
+        if u.ndim != 2 or u.shape[0] != 4 or u.shape[1] < 2:
+            raise ValueError(f"u must have shape (4, n_t) with n_t >= 2, got {u.shape}")
+        if not np.all(np.isfinite(u)):
+            raise ValueError("wheelset inputs contain NaN or infinite values")
+        nt = u.shape[1]
+        if method == "modal":
+            g = self._Ga @ u[:, :-1] + self._Gb @ u[:, 1:]  # (ns, n_t - 1), complex
+            eta = np.zeros((self._lam.size, nt), dtype=complex)
+            for i, p in enumerate(self._pole):
+                eta[i, 1:] = lfilter([1.0], [1.0, -p], g[i])
+            s = (self._V @ eta).real
+        elif method == "loop":
+            s = np.zeros((self.Phi.shape[0], nt))
+            for k in range(nt - 1):
+                s[:, k + 1] = self.Phi @ s[:, k] + self.Gamma_a @ u[:, k] + self.Gamma_b @ u[:, k + 1]
+        else:
+            raise ValueError(f"method must be 'modal' or 'loop', got {method!r}")
+        # u̇ of the FOH input: the mean of the slopes either side of each sample
+        du = np.gradient(u, self.dt, axis=1)
+        acc = self._acc_A @ s + self._acc_B0 @ u + self._acc_B1 @ du
+        t = np.arange(nt) * self.dt
+        return TimeResponse(t, self.names, acc, self._disp @ s)
+
+
+def simulate(
+    model: VehicleModel, profile, speed_m_s, duration, *, dt=1e-3, settle=None, points=None, equipment=True
+):
+    """Response to a track profile at constant speed.
+
+    Parameters
+    ----------
+    model : VehicleModel
+    profile : coupling.track.Profile
+    speed_m_s : float
+        v [m/s].
+    duration : float
+        Length of the returned record [s].
+    dt : float
+        Time step [s] (1 kHz default).
+    settle : float, optional
+        Lead-in [s] simulated and discarded so that the start-up transient has decayed; default
+        five time constants of the slowest mode, 5/min(−Re λ).
+    """
+    from .track import wheelset_inputs
+
+    v = positive("speed", speed_m_s, "m/s")
+    duration = positive("duration", duration, "s")
+    lam = model.state_space.eigen[0]
+    if settle is None:
+        settle = 5.0 / float(np.min(-lam.real))
+    n_settle = int(np.ceil(settle / dt))
+    n = int(round(duration / dt)) + 1
+    t = np.arange(n_settle + n) * dt
+    u = wheelset_inputs(profile, model.vehicle.wheelset_xi, v, t)
+    res = TimeSolver(model, dt, points=points, equipment=equipment).run(u)
+    keep = slice(n_settle, None)
+    return TimeResponse(
+        res.t[keep] - res.t[n_settle], res.names, res.acceleration[:, keep], res.displacement[:, keep]
+    )
