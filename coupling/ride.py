@@ -156,7 +156,7 @@ def sperling_line_sum(
     window_s = positive("window_s", window_s, "s")
     if not 0 <= overlap < 1:
         raise ValueError(f"overlap must be a fraction in [0, 1), got {overlap!r}")
-    n = int(round(window_s * fs))
+    n = round(window_s * fs)
     if n < 8 or n > a.size:
         raise ValueError(
             f"window_s = {window_s} s needs {n} samples but the record has {a.size} ({a.size / fs:.2f} s)"
@@ -168,7 +168,7 @@ def sperling_line_sum(
     else:
         raise ValueError(f"window must be 'boxcar' or 'hann', got {window!r}")
     gain = w.sum()  # coherent gain × n: peak amplitude = 2|X|/Σw
-    step = max(1, int(round(n * (1 - overlap))))
+    step = max(1, round(n * (1 - overlap)))
     f = np.fft.rfftfreq(n, 1 / fs)
     sel = (f >= band[0]) & (f <= band[1])
     F = sperling_correction(f[sel], direction)
@@ -303,7 +303,7 @@ def en12299_nmv(fs, az=None, ax=None, ay=None, *, wb_variant="iso8041", block_s=
             continue
         given += 1
         aw = weighted_signal(sig, fs, wname, wb_variant=wb_variant)
-        n = int(round(block_s * fs))
+        n = round(block_s * fs)
         nb = aw.size // n
         if nb < 1:
             raise ValueError(f"N_MV needs at least one {block_s} s block; the record is {aw.size / fs:.2f} s")

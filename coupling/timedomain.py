@@ -173,7 +173,7 @@ def simulate(
     if settle is None:
         settle = 5.0 / float(np.min(-lam.real))
     n_settle = int(np.ceil(settle / dt))
-    n = int(round(duration / dt)) + 1
+    n = round(duration / dt) + 1
     t = np.arange(n_settle + n) * dt
     u = wheelset_inputs(profile, model.vehicle.wheelset_xi, v, t)
     res = TimeSolver(model, dt, points=points, equipment=equipment).run(u)
