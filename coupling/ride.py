@@ -207,14 +207,17 @@ def _sperling_filter_coeffs(fs, direction):
     return bilinear(b, a, fs)
 
 
-def sperling_filter(a, fs, direction="vertical") -> float:
-    """Sperling Wz by the time-domain weighting filter: 4.42 (a_w,rms)^0.3 [a in m/s²]."""
+def sperling_filter(a, fs, direction="vertical", skip=0) -> float:
+    """Sperling Wz by the time-domain weighting filter: 4.42 (a_w,rms)^0.3 [a in m/s²].
+
+    ``skip`` leading samples are filtered but left out of the RMS (the filter's own start-up).
+    """
     from scipy.signal import lfilter
 
     fs = positive("fs", fs, "Hz")
     bz, az = _sperling_filter_coeffs(fs, direction)
     aw = lfilter(bz, az, np.asarray(a, dtype=float))
-    return float((np.sqrt(2) * 100 * rms(aw)) ** 0.3)
+    return float((np.sqrt(2) * 100 * rms(aw[int(skip) :])) ** 0.3)
 
 
 def sperling_from_psd(f_hz, psd_m2_s4_hz, direction="vertical") -> float:

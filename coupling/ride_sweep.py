@@ -1,0 +1,157 @@
+"""Ride over a range of speeds for several mount schemes: time domain beside the PSD method.
+
+For every speed one periodic profile of exactly v·T metres is synthesised from the spectrum
+(IFFT, deterministic amplitudes, the given seed), so that the T-second record holds the target
+spectrum line by line; every scheme runs on that same profile. Models and time-step solvers
+are built once per scheme and reused for every speed.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from tqdm import tqdm
+
+from .assembly import assemble
+from .checks import positive
+from .ride import psd_response, rms, sperling_filter, sperling_line_sum
+from .timedomain import TimeSolver
+from .track import TrackSpectrum, synthesize_ifft, wheelset_inputs
+
+QUANTITIES = ("rms", "rms_psd", "sperling", "sperling_psd", "sperling_line_sum")
+
+
+@dataclass(frozen=True)
+class RideSweep:
+    """Ride indices per scheme, speed and output.
+
+    Attributes
+    ----------
+    speeds_m_s : ndarray
+    schemes : tuple of str
+    outputs : tuple of str
+    values : dict
+        ``values[scheme][quantity]`` is an array (n_speeds, n_outputs); quantities:
+        ``rms`` (time domain, m/s²), ``rms_psd`` (PSD method), ``sperling`` (filter form, time
+        domain), ``sperling_psd`` (filter form from the PSD), ``sperling_line_sum`` (5 s
+        rectangular windows, mean over windows).
+    settings : dict
+    """
+
+    speeds_m_s: np.ndarray
+    schemes: tuple[str, ...]
+    outputs: tuple[str, ...]
+    values: dict
+    settings: dict = field(default_factory=dict)
+
+    @property
+    def speeds_kmh(self) -> np.ndarray:
+        return self.speeds_m_s * 3.6
+
+    def get(self, scheme, quantity, output) -> np.ndarray:
+        """Values over speed of one scheme, quantity and output."""
+        return self.values[scheme][quantity][:, self.outputs.index(output)]
+
+    @property
+    def method_agreement(self) -> float:
+        """Largest |RMS_time / RMS_PSD − 1| over schemes, speeds and outputs."""
+        return float(max(np.max(np.abs(v["rms"] / v["rms_psd"] - 1)) for v in self.values.values()))
+
+    def to_rows(self) -> list[dict]:
+        rows = []
+        for s in self.schemes:
+            for i, v in enumerate(self.speeds_m_s):
+                for j, o in enumerate(self.outputs):
+                    row = {"scheme": s, "speed_kmh": round(v * 3.6, 6), "output": o}
+                    row.update({q: float(self.values[s][q][i, j]) for q in QUANTITIES})
+                    rows.append(row)
+        return rows
+
+
+def ride_sweep(
+    schemes: dict,
+    spectrum: TrackSpectrum,
+    speeds_m_s,
+    *,
+    duration=60.0,
+    seed=1,
+    dt=1e-3,
+    lam_band=None,
+    points=None,
+    progress=True,
+) -> RideSweep:
+    """Ride indices of several vehicles (``{scheme name: Vehicle}``) over speeds [m/s].
+
+    Parameters
+    ----------
+    schemes : dict of str to Vehicle
+        Same vehicle with different mounts, typically.
+    spectrum : TrackSpectrum
+    speeds_m_s : sequence of float
+    duration : float
+        Record length T [s]; it must span one period of the lowest input frequency v/λ_max
+        and one 5 s Sperling window.
+    seed : int
+        Same seed, same profile and numbers.
+    dt : float
+        Time step [s].
+    lam_band : (float, float), optional
+        Wavelength band [m] (default: the spectrum's validity band).
+    points : dict of str to float, optional
+        Carbody outputs; default the centre and above each bogie.
+    """
+    if not schemes:
+        raise ValueError("no mount schemes given")
+    speeds = np.atleast_1d(np.asarray(speeds_m_s, dtype=float))
+    for v in speeds:
+        positive("speed", v, "m/s")
+    duration = positive("duration", duration, "s")
+    lo, hi = spectrum.band(lam_band)
+    f_min = speeds.min() / hi
+    if duration < 1 / f_min:
+        raise ValueError(
+            f"duration = {duration} s is too short for the lowest input frequency {f_min:.3f} Hz "
+            f"(wavelength {hi} m at {speeds.min() * 3.6:.0f} km/h): it needs at least {1 / f_min:.1f} s"
+        )
+    if duration < 5.0:
+        raise ValueError(f"duration = {duration} s is shorter than one 5 s Sperling window")
+    first = next(iter(schemes.values()))
+    if points is None:
+        lb = first.bogie_half_distance
+        points = {"carbody_centre": 0.0, "over_bogie_1": lb, "over_bogie_2": -lb}
+    models = {name: assemble(v) for name, v in schemes.items()}
+    solvers = {name: TimeSolver(m, dt, points=points) for name, m in models.items()}
+    outputs = next(iter(solvers.values())).names
+    values = {s: {q: np.zeros((speeds.size, len(outputs))) for q in QUANTITIES} for s in schemes}
+    bar = tqdm(total=speeds.size * len(schemes), desc="ride sweep", disable=not progress)
+    fs = 1 / dt
+    for i, v in enumerate(speeds):
+        profile = synthesize_ifft(spectrum, v * duration, dx=min(0.25, lo / 4), lam_band=(lo, hi), seed=seed)
+        for name, model in models.items():
+            lam = model.state_space.eigen[0]
+            n_settle = int(np.ceil(5.0 / float(np.min(-lam.real)) / dt))
+            n = int(np.floor(duration / dt))
+            t = np.arange(n_settle + n) * dt
+            u = wheelset_inputs(profile, model.vehicle.wheelset_xi, v, t)
+            res = solvers[name].run(u)
+            acc = res.acceleration[:, n_settle:]
+            psd = psd_response(model, spectrum, v, points=points, lam_band=(lo, hi))
+            for j, out in enumerate(outputs):
+                values[name]["rms"][i, j] = rms(acc[j])
+                values[name]["rms_psd"][i, j] = psd.rms(out)
+                values[name]["sperling"][i, j] = sperling_filter(res.acceleration[j], fs, skip=n_settle)
+                values[name]["sperling_psd"][i, j] = psd.sperling(out)
+                values[name]["sperling_line_sum"][i, j] = sperling_line_sum(acc[j], fs).value
+            bar.update()
+    bar.close()
+    settings = {
+        "spectrum": spectrum.name,
+        "wavelength_band_m": [lo, hi],
+        "duration_s": duration,
+        "seed": seed,
+        "dt_s": dt,
+        "sperling": "weighting-filter form (B_s), 4.42 a_w,rms^0.3; line sum: 5 s rectangular windows, mean",
+        "synthesis": "IFFT, deterministic amplitudes, one period = v T",
+    }
+    return RideSweep(speeds, tuple(schemes), outputs, values, settings)
