@@ -5,6 +5,7 @@ Sub-commands::
     carbody paper  [--case NAME|FILE] [--out DIR]
     carbody refine [VEHICLE] [--model eb] [--levels N] [--start N] [--out DIR]
     carbody modes  VEHICLE [--model eb|analytical] [--n-modes N] [--elements N] [--out DIR]
+    carbody ride   VEHICLE [--speeds 160:360:20] [--track fra5] [--duration 60] [--seed 1] [--out DIR]
     carbody design VEHICLE [--equipment NAME] [--method closed-form|hinf|vehicle] [--speed KMH]
                    [--refined] [--out DIR]
 """
@@ -177,6 +178,40 @@ def _cmd_design(args) -> int:
     return 0
 
 
+def _cmd_ride(args) -> int:
+    from . import ride
+    from .vehicle_file import load_vehicle
+
+    case = load_vehicle(args.vehicle)
+    speeds = ride.parse_speeds(args.speeds)
+    sweep = ride.run(
+        case,
+        speeds,
+        args.track,
+        args.duration,
+        args.seed,
+        designs=not args.no_designs,
+        progress=not args.quiet,
+    )
+    ride.write(sweep, args.out, case.name)
+    print(f"{case.name}: {sweep.settings['spectrum']}, {args.duration:g} s, seed {args.seed}")
+    print(
+        f"{'scheme':<15} {'km/h':>6} "
+        + " ".join(f"{o[:14]:>15}" for o in sweep.outputs)
+        + "   (RMS m/s² | Wz)"
+    )
+    for s in sweep.schemes:
+        for i, v in enumerate(sweep.speeds_kmh):
+            cells = " ".join(
+                f"{sweep.values[s]['rms'][i, j]:>7.3f}|{sweep.values[s]['sperling'][i, j]:<7.3f}"
+                for j in range(len(sweep.outputs))
+            )
+            print(f"{s:<15} {v:>6.0f} {cells}")
+    print(f"time domain vs PSD method: largest RMS difference {100 * sweep.method_agreement:.2f} %")
+    print(f"wrote {args.out}/ride.csv, ride.json, ride_rms.png, ride_sperling.png")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="carbody",
@@ -207,6 +242,17 @@ def build_parser() -> argparse.ArgumentParser:
     pd.add_argument("--refined", action="store_true", help="free-free refinement (mu', reduced mass)")
     pd.add_argument("--out", default="out/design", help="output folder")
     pd.set_defaults(func=_cmd_design)
+
+    pr2 = sub.add_parser("ride", help="RMS and Sperling over a speed range for each mount scheme")
+    pr2.add_argument("vehicle", help="vehicle file or case name")
+    pr2.add_argument("--speeds", default="160:360:20", help="km/h: start:stop:step or a comma list")
+    pr2.add_argument("--track", default="fra5", help="fra1..fra6, german-low, german-high, china-ballastless")
+    pr2.add_argument("--duration", type=float, default=60.0, help="record length [s]")
+    pr2.add_argument("--seed", type=int, default=1, help="random seed of the track profile")
+    pr2.add_argument("--no-designs", action="store_true", help="only the schemes of the vehicle file")
+    pr2.add_argument("--quiet", action="store_true", help="no progress bar")
+    pr2.add_argument("--out", default="out/ride", help="output folder")
+    pr2.set_defaults(func=_cmd_ride)
 
     pm = sub.add_parser("modes", help="carbody modes: table, NPZ and VTU files")
     pm.add_argument("vehicle", help="vehicle file or case name")

@@ -1,4 +1,4 @@
-"""Reproduction of the seed paper: Figs 2, 4, 5, 7–14, Tables 2 and 3.
+"""Reproduction of the seed paper: Figs 2, 4, 5, 7–14, 16, 17, Tables 2 and 3.
 
 ``reproduce(out_dir)`` computes everything first, then writes the figures, ``frf_300kmh.csv``,
 ``summary.json`` and ``report.md``; each file is written under a temporary name and renamed
@@ -24,6 +24,8 @@ from coupling import (
     frequency_response,
 )
 from coupling import design as D
+from coupling.ride_sweep import ride_sweep
+from coupling.track import track_spectrum
 from reduction.io import atomic_write
 
 from . import absorber, plots, report
@@ -33,6 +35,9 @@ DEFAULT_CASE = "paper_set_a"
 OTHER_CASES = ("paper_set_b",)
 #: Frequency grid of the paper's FRF figures [Hz]: 0.005 Hz steps, peaks refined by a parabola.
 F_HZ = np.arange(0.1, 30.0 + 1e-9, 0.005)
+#: Ride sweep of Figs 16–17: the paper's track (US class 5) and speeds.
+RIDE = {"track": "fra5", "duration_s": 60.0, "seed": 1}
+RIDE_SPEEDS_KMH = np.arange(160.0, 361.0, 20.0)
 #: Band for the 300 km/h FRF peaks [Hz] (carbody bending and equipment resonance region).
 PEAK_BAND_HZ = (4.0, 20.0)
 
@@ -89,7 +94,7 @@ def _peaks_300(frf: FrequencyResponse, equipment: str) -> dict:
 def reproduce(out_dir="out/paper", case=DEFAULT_CASE, others=OTHER_CASES, progress=True) -> dict:
     """Run the paper reproduction and write its files to ``out_dir``. Returns the summary."""
     names = [case, *[c for c in others if c != case]]
-    steps = tqdm(total=3 * len(names) + 7, desc="carbody paper", disable=not progress)
+    steps = tqdm(total=3 * len(names) + 8, desc="carbody paper", disable=not progress)
     cases, figs2, frfs = {}, {}, {}
     for name in names:
         c = load_vehicle(name)
@@ -134,6 +139,21 @@ def reproduce(out_dir="out/paper", case=DEFAULT_CASE, others=OTHER_CASES, progre
     }
     steps.update()
 
+    # ride over speed (Figs 16–17): the original mount and the closed-form optimal mounts of Table 3
+    ride_schemes = {
+        k: v.with_mount(t3.schemes[k]["mount"], eq_name)
+        for k in ("original", "kelvin_voigt", "three_element")
+    }
+    sweep = ride_sweep(
+        ride_schemes,
+        track_spectrum(RIDE["track"]),
+        RIDE_SPEEDS_KMH / 3.6,
+        duration=RIDE["duration_s"],
+        seed=RIDE["seed"],
+        progress=False,
+    )
+    steps.update()
+
     summary = {
         "case": default.name,
         "speed_kmh": speed_kmh,
@@ -162,6 +182,24 @@ def reproduce(out_dir="out/paper", case=DEFAULT_CASE, others=OTHER_CASES, progre
                 "three_element_fixed_point": d_fp.to_dict(),
                 "three_element_hinf": d_hinf.to_dict(),
             },
+        },
+        "ride": {
+            "speeds_kmh": sweep.speeds_kmh.tolist(),
+            "track": sweep.settings["spectrum"],
+            "settings": sweep.settings,
+            **{
+                scheme: {
+                    "rms_carbody_centre": sweep.get(scheme, "rms", "carbody_centre").tolist(),
+                    "rms_equipment": sweep.get(scheme, "rms", eq_name).tolist(),
+                    "sperling_carbody_centre": sweep.get(scheme, "sperling", "carbody_centre").tolist(),
+                    "sperling_equipment": sweep.get(scheme, "sperling", eq_name).tolist(),
+                    "sperling_line_sum_carbody_centre": sweep.get(
+                        scheme, "sperling_line_sum", "carbody_centre"
+                    ).tolist(),
+                }
+                for scheme in sweep.schemes
+            },
+            "method_agreement": sweep.method_agreement,
         },
         "paper_stated": dict(default.paper),
         "cases": {n: {"description": c.description, "file": c.path.name} for n, c in cases.items()},
@@ -214,6 +252,20 @@ def reproduce(out_dir="out/paper", case=DEFAULT_CASE, others=OTHER_CASES, progre
             frf_schemes, eq_name, p, speed_kmh, "Fig. 13 — equipment"
         ),
         "fig14.png": lambda p: plots.fig14(hinf, opt, mass, p),
+        "fig16.png": lambda p: plots.ride(
+            sweep,
+            "rms",
+            p,
+            ["carbody_centre", eq_name],
+            title=f"Fig. 16 — RMS acceleration vs speed ({sweep.settings['spectrum']})",
+        ),
+        "fig17.png": lambda p: plots.ride(
+            sweep,
+            "sperling",
+            p,
+            ["carbody_centre", eq_name],
+            title=f"Fig. 17 — Sperling index vs speed ({sweep.settings['spectrum']})",
+        ),
     }
     for fname, draw in figures.items():
         atomic_write(out / fname, draw)

@@ -225,3 +225,25 @@ def schemes_at_speed(frfs, output, path, speed_kmh, title, filters=None):
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     _save(fig, path)
+
+
+def ride(sweep, quantity, path, outputs=None, title=None):
+    """A ride quantity vs speed: one panel per output, one line per scheme."""
+    outputs = list(outputs or sweep.outputs)
+    fig, axs = plt.subplots(1, len(outputs), figsize=(3.2 * len(outputs) + 1, 3.8), squeeze=False)
+    label = {"rms": "RMS acceleration [m/s²]", "sperling": "Sperling Wz (filter form)"}.get(
+        quantity, quantity
+    )
+    for ax, out in zip(axs[0], outputs, strict=True):
+        for s in sweep.schemes:
+            ax.plot(sweep.speeds_kmh, sweep.get(s, quantity, out), "o-", ms=3, label=s)
+        ax.set_title(out, fontsize=9)
+        ax.set_xlabel("speed [km/h]")
+        ax.grid(alpha=0.3)
+    axs[0][0].set_ylabel(label)
+    axs[0][0].legend(fontsize=7)
+    st = sweep.settings
+    fig.suptitle(
+        title or f"{label} — {st['spectrum']}, {st['duration_s']:g} s, seed {st['seed']}", fontsize=10
+    )
+    _save(fig, path)

@@ -86,6 +86,7 @@ def paper_report(summary: dict, cases: dict) -> str:
         "",
     ]
     lines += dva_section(summary)
+    lines += ride_section(summary)
     lines += [
         f"## Damped modes of `{default}` (original mounts)",
         "",
@@ -196,6 +197,47 @@ def dva_section(summary: dict) -> list[str]:
         "![Fig. 11](fig11.png)",
         "",
         "![Fig. 14](fig14.png)",
+        "",
+    ]
+    return lines
+
+
+def ride_section(summary: dict) -> list[str]:
+    """Figs 16–17: RMS and Sperling over speed for the three mount schemes."""
+    r = summary["ride"]
+    st = r["settings"]
+    lines = [
+        "## Ride over speed (Figs 16–17)",
+        "",
+        f"Track: {r['track']} ({st['wavelength_band_m'][0]}–{st['wavelength_band_m'][1]} m), {st['duration_s']:g} s "
+        f"records at 1/dt = {1 / st['dt_s']:.0f} Hz, seed {st['seed']}; {st['synthesis']}. Sperling: {st['sperling']}.",
+        f"Time domain (exact first-order-hold discretisation) and PSD method agree to "
+        f"{100 * r['method_agreement']:.2f} % in RMS. The class-5 spectrum is used far above the speeds",
+        "that class allows, as in the paper, so the indices are pessimistic.",
+        "",
+        "![Fig. 16](fig16.png)",
+        "",
+        "![Fig. 17](fig17.png)",
+        "",
+        "| speed [km/h] | "
+        + " | ".join(
+            f"{s}: RMS carbody / equipment [m/s²], Wz carbody"
+            for s in ("original", "kelvin_voigt", "three_element")
+        )
+        + " |",
+        "|---|---|---|---|",
+    ]
+    for i, v in enumerate(r["speeds_kmh"]):
+        cells = [
+            f"{r[s]['rms_carbody_centre'][i]:.3f} / {r[s]['rms_equipment'][i]:.3f}, {r[s]['sperling_carbody_centre'][i]:.3f}"
+            for s in ("original", "kelvin_voigt", "three_element")
+        ]
+        lines.append(f"| {v:.0f} | " + " | ".join(cells) + " |")
+    lines += [
+        "",
+        "The unweighted carbody RMS is dominated by the 1.2 Hz bounce, which no equipment absorber",
+        "touches, so the schemes differ little there; their difference is in the 8–12 Hz band",
+        "(Figs 12–13) and in the equipment's own motion.",
         "",
     ]
     return lines

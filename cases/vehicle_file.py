@@ -42,6 +42,8 @@ class VehicleCase:
         The ``[paper]`` table (stated values for reports), as read.
     raw : dict
         The whole file, as read.
+    alternatives : dict
+        ``{scheme: {equipment name: mount}}`` from ``[equipment.alternatives.SCHEME]`` tables.
     """
 
     name: str
@@ -50,6 +52,17 @@ class VehicleCase:
     path: Path
     paper: dict = field(default_factory=dict)
     raw: dict = field(default_factory=dict)
+    alternatives: dict = field(default_factory=dict)
+
+    def schemes(self) -> dict:
+        """``{"original": vehicle, NAME: vehicle with the NAME alternative mounts, ...}``."""
+        out = {"original": self.vehicle}
+        for scheme, mounts in self.alternatives.items():
+            v = self.vehicle
+            for unit, mount in mounts.items():
+                v = v.with_mount(mount, unit)
+            out[scheme] = v
+        return out
 
 
 def shipped_cases() -> list[str]:
@@ -198,6 +211,15 @@ def load_vehicle(case: str | Path, *, modes: ModalBasis | None = None) -> Vehicl
             )
             for i, e in enumerate(eq_tables)
         )
+        # alternative mounts: [equipment.alternatives.NAME] tables, one scheme per NAME
+        alternatives = {}
+        for e, unit in zip(eq_tables, equipment, strict=True):
+            alt = e.get("alternatives", {})
+            if not isinstance(alt, dict):
+                raise ValueError(f"{e.where}.alternatives must be a table of mount tables")
+            for scheme in alt:
+                mount = _mount(_Table(alt[scheme], f"{e.where}.alternatives.{scheme}", path))
+                alternatives.setdefault(str(scheme), {})[unit.name] = mount
         pri, sec = top.table("primary"), top.table("secondary")
         vehicle = Vehicle(
             carbody=Carbody(mass, J, L, basis),
@@ -227,6 +249,7 @@ def load_vehicle(case: str | Path, *, modes: ModalBasis | None = None) -> Vehicl
         path=path,
         paper=dict(raw.get("paper", {})),
         raw=raw,
+        alternatives=alternatives,
     )
 
 

@@ -47,7 +47,8 @@ class RideSweep:
 
     @property
     def speeds_kmh(self) -> np.ndarray:
-        return self.speeds_m_s * 3.6
+        """Speeds [km/h], rounded to 1e-9 so that 240 stays 240 after the m/s round trip."""
+        return np.round(self.speeds_m_s * 3.6, 9)
 
     def get(self, scheme, quantity, output) -> np.ndarray:
         """Values over speed of one scheme, quantity and output."""

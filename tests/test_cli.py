@@ -141,3 +141,83 @@ def test_design_command_errors(tmp_path, capsys):
     assert "km/h" in capsys.readouterr().err
     assert main(["design", "paper_set_a", "--method", "guess", "--out", str(tmp_path)]) == 2
     assert "--method" in capsys.readouterr().err
+
+
+def test_paper_ride_summary(paper_out):
+    r = json.loads((paper_out / "summary.json").read_text())["ride"]
+    assert r["speeds_kmh"] == [160.0 + 20 * k for k in range(11)]
+    for scheme in ("original", "kelvin_voigt", "three_element"):
+        for key in ("rms_carbody_centre", "rms_equipment", "sperling_carbody_centre"):
+            assert len(r[scheme][key]) == 11
+        assert all(
+            b > a
+            for a, b in zip(
+                r[scheme]["rms_carbody_centre"], r[scheme]["rms_carbody_centre"][1:], strict=False
+            )
+        )
+    assert r["method_agreement"] < 0.03
+    for fig in ("fig16.png", "fig17.png"):
+        assert (paper_out / fig).stat().st_size > 1000
+
+
+def test_ride_command(tmp_path):
+    args = ["ride", "paper_set_a", "--speeds", "200,300", "--duration", "20", "--seed", "3", "--quiet"]
+    assert main([*args, "--out", str(tmp_path / "a")]) == 0
+    assert main([*args, "--out", str(tmp_path / "b")]) == 0
+    a = json.loads((tmp_path / "a" / "ride.json").read_text())
+    b = json.loads((tmp_path / "b" / "ride.json").read_text())
+    assert a["schemes"] == b["schemes"]  # same seed, same numbers
+    assert set(a["schemes"]) == {"original", "kelvin_voigt", "three_element"}
+    assert set(a["schemes"]["original"]["rms"]) == {
+        "carbody_centre",
+        "over_bogie_1",
+        "over_bogie_2",
+        "equipment",
+    }
+    for f in ("ride.csv", "ride_rms.png", "ride_sperling.png"):
+        assert (tmp_path / "a" / f).is_file()
+
+
+def test_ride_command_uses_alternative_mounts_of_the_vehicle_file(tmp_path):
+    from importlib import resources
+
+    text = (resources.files("cases") / "vehicles" / "paper_set_a.toml").read_text()
+    text = text.replace(
+        "[paper]",
+        '[equipment.alternatives.soft]\ntype = "three-element"\nk_n_per_m = 5.0e6\nc_ns_per_m = 9.0e4\nkb_n_per_m = 7.0e6\n\n[paper]',
+    )
+    p = tmp_path / "v.toml"
+    p.write_text(text)
+    assert (
+        main(
+            [
+                "ride",
+                str(p),
+                "--speeds",
+                "300",
+                "--duration",
+                "10",
+                "--no-designs",
+                "--quiet",
+                "--out",
+                str(tmp_path / "o"),
+            ]
+        )
+        == 0
+    )
+    r = json.loads((tmp_path / "o" / "ride.json").read_text())
+    assert set(r["schemes"]) == {"original", "soft"}
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--track", "fra9"], "unknown track spectrum"),
+        (["--speeds", "0,300"], "positive number of km/h"),
+        (["--duration", "2"], "too short"),
+    ],
+)
+def test_ride_command_errors(tmp_path, capsys, extra, message):
+    assert main(["ride", "paper_set_a", "--quiet", "--out", str(tmp_path), *extra]) == 2
+    assert message in capsys.readouterr().err
+    assert not list(tmp_path.iterdir())

@@ -1,0 +1,91 @@
+"""``carbody ride``: ride indices over a speed range for the mount schemes of a vehicle file."""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import numpy as np
+
+from coupling import design as D
+from coupling.ride_sweep import RideSweep, ride_sweep
+from coupling.track import track_spectrum
+from reduction.io import atomic_write
+
+from . import plots
+from .vehicle_file import KMH, VehicleCase
+
+
+def parse_speeds(text: str) -> np.ndarray:
+    """'160:360:20' (start:stop:step, stop included) or '200,250,300' → speeds [km/h]."""
+    try:
+        if ":" in text:
+            a, b, c = (float(x) for x in text.split(":"))
+            if c <= 0:
+                raise ValueError
+            speeds = np.arange(a, b + 1e-9 * max(1.0, abs(b)), c)
+        else:
+            speeds = np.array([float(x) for x in text.split(",")])
+    except ValueError:
+        raise ValueError(f"--speeds {text!r}: give start:stop:step or a comma list in km/h") from None
+    if speeds.size == 0 or np.any(~(speeds > 0)):
+        raise ValueError(f"--speeds {text!r}: every speed must be a positive number of km/h")
+    return speeds
+
+
+def schemes_for(case: VehicleCase, designs: bool = True) -> dict:
+    """The file's schemes, plus the closed-form optimal Kelvin–Voigt and three-element mounts of
+    its first equipment unit (the paper's method, μ_e) when ``designs``."""
+    schemes = case.schemes()
+    v = case.vehicle
+    if designs and v.equipment:
+        name = v.equipment[0].name
+        for kind in D.KINDS:
+            if kind not in schemes:
+                schemes[kind] = v.with_mount(D.design_mount(v, name, kind)[0], name)
+    return schemes
+
+
+def run(
+    case: VehicleCase, speeds_kmh, track="fra5", duration=60.0, seed=1, designs=True, progress=True
+) -> RideSweep:
+    """The ride sweep of a case (speeds in km/h)."""
+    return ride_sweep(
+        schemes_for(case, designs),
+        track_spectrum(track),
+        np.asarray(speeds_kmh, dtype=float) * KMH,
+        duration=duration,
+        seed=seed,
+        progress=progress,
+    )
+
+
+def write(sweep: RideSweep, out_dir, case_name: str) -> list[Path]:
+    """ride.csv, ride.json, ride_rms.png, ride_sperling.png (each written atomically)."""
+    out = Path(out_dir)
+    rows = sweep.to_rows()
+
+    def write_csv(tmp):
+        with open(tmp, "w", newline="") as fh:
+            w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+            w.writeheader()
+            w.writerows(rows)
+
+    data = {
+        "case": case_name,
+        "speeds_kmh": sweep.speeds_kmh.tolist(),
+        "settings": sweep.settings,
+        "method_agreement": sweep.method_agreement,
+        "schemes": {
+            s: {q: {o: sweep.get(s, q, o).tolist() for o in sweep.outputs} for q in sweep.values[s]}
+            for s in sweep.schemes
+        },
+    }
+    paths = [
+        atomic_write(out / "ride.csv", write_csv),
+        atomic_write(out / "ride.json", lambda p: Path(p).write_text(json.dumps(data, indent=2))),
+        atomic_write(out / "ride_rms.png", lambda p: plots.ride(sweep, "rms", p)),
+        atomic_write(out / "ride_sperling.png", lambda p: plots.ride(sweep, "sperling", p)),
+    ]
+    return paths
