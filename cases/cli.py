@@ -13,8 +13,6 @@ Sub-commands::
 from __future__ import annotations
 
 import argparse
-import csv
-import json
 import sys
 import time
 from pathlib import Path
@@ -22,6 +20,8 @@ from pathlib import Path
 import numpy as np
 
 from reduction.io import atomic_write
+
+from .output import write_csv, write_json
 
 
 def _cmd_paper(args) -> int:
@@ -65,14 +65,7 @@ def _cmd_refine(args) -> int:
     study = refinement_study(lambda n: assemble_beam(beam, n), levels, ref.f_hz)
     out = Path(args.out)
     rows = study.to_rows()
-
-    def write_csv(tmp):
-        with open(tmp, "w", newline="") as fh:
-            w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-            w.writeheader()
-            w.writerows(rows)
-
-    atomic_write(out / "refine.csv", write_csv)
+    write_csv(out / "refine.csv", rows)
     atomic_write(out / "refine.png", lambda p: refinement(study, p))
     result = {
         "case": case.name,
@@ -81,7 +74,7 @@ def _cmd_refine(args) -> int:
         "fitted_rate": study.rate.tolist(),
         "levels": rows,
     }
-    atomic_write(out / "refine.json", lambda p: Path(p).write_text(json.dumps(result, indent=2)))
+    write_json(out / "refine.json", result)
     print(f"{'n_el':>5} {'h [m]':>8} " + " ".join(f"{'err f' + str(k + 1):>10}" for k in range(3)))
     for i, n in enumerate(study.levels):
         errs = " ".join(f"{e:>10.2e}" for e in study.rel_error[i])
@@ -132,12 +125,6 @@ def _cmd_design(args) -> int:
     out = Path(args.out)
     fields = sorted({k for r in rows for k in r}, key=lambda k: (k != "scheme", k != "method", k))
 
-    def write_csv(tmp):
-        with open(tmp, "w", newline="") as fh:
-            w = csv.DictWriter(fh, fieldnames=fields)
-            w.writeheader()
-            w.writerows(rows)
-
     result = {
         "case": case.name,
         "equipment": name,
@@ -148,8 +135,8 @@ def _cmd_design(args) -> int:
         "target_mode_hz": mr.omega_r / (2 * np.pi),
         "designs": rows,
     }
-    atomic_write(out / "designs.csv", write_csv)
-    atomic_write(out / "designs.json", lambda p: Path(p).write_text(json.dumps(result, indent=2)))
+    write_csv(out / "designs.csv", rows, fields)
+    write_json(out / "designs.json", result)
     where = "in-phase input" if speed is None else f"{args.speed:g} km/h"
     for output, fname in (("carbody_centre", "design_carbody.png"), (name, "design_equipment.png")):
         atomic_write(

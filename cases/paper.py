@@ -7,7 +7,6 @@ into place, so an interrupted run never leaves a half-written file.
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -29,6 +28,7 @@ from coupling.track import track_spectrum
 from reduction.io import atomic_write
 
 from . import absorber, plots, report
+from .output import write_json, write_text
 from .vehicle_file import VehicleCase, load_vehicle, speed_m_s
 
 DEFAULT_CASE = "paper_set_a"
@@ -270,9 +270,8 @@ def reproduce(out_dir="out/paper", case=DEFAULT_CASE, others=OTHER_CASES, progre
     for fname, draw in figures.items():
         atomic_write(out / fname, draw)
     frfs[default.name].write_csv(out / "frf_300kmh.csv", ["carbody_centre", eq_name])
-    atomic_write(out / "summary.json", lambda p: Path(p).write_text(json.dumps(summary, indent=2) + "\n"))
-    text = report.paper_report(summary, cases)
-    atomic_write(out / "report.md", lambda p: Path(p).write_text(text))
+    write_json(out / "summary.json", summary)
+    write_text(out / "report.md", report.paper_report(summary, cases))
     steps.update()
     steps.close()
     return summary

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import csv
-import json
 from pathlib import Path
 
 import numpy as np
@@ -14,6 +12,7 @@ from coupling.track import track_spectrum
 from reduction.io import atomic_write
 
 from . import plots
+from .output import write_csv, write_json
 from .vehicle_file import KMH, VehicleCase
 
 
@@ -64,14 +63,6 @@ def run(
 def write(sweep: RideSweep, out_dir, case_name: str) -> list[Path]:
     """ride.csv, ride.json, ride_rms.png, ride_sperling.png (each written atomically)."""
     out = Path(out_dir)
-    rows = sweep.to_rows()
-
-    def write_csv(tmp):
-        with open(tmp, "w", newline="") as fh:
-            w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-            w.writeheader()
-            w.writerows(rows)
-
     data = {
         "case": case_name,
         "speeds_kmh": sweep.speeds_kmh.tolist(),
@@ -83,8 +74,8 @@ def write(sweep: RideSweep, out_dir, case_name: str) -> list[Path]:
         },
     }
     paths = [
-        atomic_write(out / "ride.csv", write_csv),
-        atomic_write(out / "ride.json", lambda p: Path(p).write_text(json.dumps(data, indent=2))),
+        write_csv(out / "ride.csv", sweep.to_rows()),
+        write_json(out / "ride.json", data),
         atomic_write(out / "ride_rms.png", lambda p: plots.ride(sweep, "rms", p)),
         atomic_write(out / "ride_sperling.png", lambda p: plots.ride(sweep, "sperling", p)),
     ]

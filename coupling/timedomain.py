@@ -96,21 +96,18 @@ class TimeSolver:
         self.Gamma_b = (Psi1 @ B0 + Psi0 @ B1) / dt
         self.Gamma_a = Psi0 @ B0 - self.Gamma_b
         lam, V, Vinv = ss.eigen
-        self._lam, self._V, self._Vinv = lam, V, Vinv
+        self._lam, self._V = lam, V
         self._pole = np.exp(lam * dt)
         self._Ga = Vinv @ self.Gamma_a
         self._Gb = Vinv @ self.Gamma_b
         # outputs: displacement = R P s; acceleration = R P_a ṡ (massive DOFs), ṡ = A s + B0 u + B1 u̇
-        P = ss.position
-        self._disp = rows @ P
-        acc_rows = np.zeros((rows.shape[0], n))
-        vel = ss.velocity_rows
-        # acceleration of the massive DOFs is the derivative of their velocity states
-        sel = np.zeros((model.n_dofs, n))
-        sel[ss.massive, vel] = 1.0
-        acc_rows = rows @ sel
         if np.any(np.abs(rows[:, model.massless]) > 0):
             raise ValueError("outputs must not involve the massless Maxwell nodes")
+        self._disp = rows @ ss.position
+        # acceleration of a massive DOF is the derivative of its velocity state
+        sel = np.zeros((model.n_dofs, n))
+        sel[ss.massive, ss.velocity_rows] = 1.0
+        acc_rows = rows @ sel
         self._acc_A = acc_rows @ A
         self._acc_B0 = acc_rows @ B0
         self._acc_B1 = acc_rows @ B1
