@@ -6,6 +6,7 @@ Sub-commands::
     carbody refine [VEHICLE] [--model eb] [--levels N] [--start N] [--out DIR]
     carbody modes  VEHICLE [--model eb|analytical] [--n-modes N] [--elements N] [--out DIR]
     carbody ride   VEHICLE [--speeds 160:360:20] [--track fra5] [--duration 60] [--seed 1] [--out DIR]
+    carbody sweep  STUDY [--executor serial|local|dask] [--scheduler ADDRESS] [--workers N] [--out DIR]
     carbody design VEHICLE [--equipment NAME] [--method closed-form|hinf|vehicle] [--speed KMH]
                    [--refined] [--out DIR]
 """
@@ -199,6 +200,41 @@ def _cmd_ride(args) -> int:
     return 0
 
 
+def _cmd_sweep(args) -> int:
+    from .executors import make_executor
+    from .study import load_study, run_study, write_results
+
+    study = load_study(args.study)
+    out = Path(args.out or f"out/sweep/{study.name}")
+    n_cases = len(study.cases())
+    print(
+        f"study {study.name}: {n_cases} cases ({' x '.join(f'{len(v)} {k}' for k, v in study.axes.items())}), executor {args.executor}"
+    )
+    try:
+        with make_executor(args.executor, args.workers, args.scheduler) as ex:
+            result = run_study(
+                study, out, executor=ex, progress=not args.quiet, retry_failed=args.retry_failed
+            )
+    except KeyboardInterrupt:
+        from .study import read_written
+
+        done = len(read_written(out / "cases.jsonl"))
+        print(
+            f"carbody sweep: interrupted; {done} of {n_cases} cases are in {out}/cases.jsonl: run again to resume",
+            file=sys.stderr,
+        )
+        return 130
+    files = write_results(study, result, args.format)
+    print(
+        f"ran {result.ran} cases ({result.failed} failed), {result.skipped} already done, in {result.seconds:.1f} s; "
+        f"wrote {', '.join(str(f) for f in files)}"
+    )
+    for r in result.rows:
+        if r["status"] != "ok":
+            print(f"  case {r['case_id']} failed: {r['error']}")
+    return 0 if result.failed == 0 else 1
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="carbody",
@@ -240,6 +276,17 @@ def build_parser() -> argparse.ArgumentParser:
     pr2.add_argument("--quiet", action="store_true", help="no progress bar")
     pr2.add_argument("--out", default="out/ride", help="output folder")
     pr2.set_defaults(func=_cmd_ride)
+
+    ps = sub.add_parser("sweep", help="run a parameter study (study file or shipped study name)")
+    ps.add_argument("study", help="study TOML or a shipped study (ride_speed_seed, mesh_refinement)")
+    ps.add_argument("--executor", default="local", help="serial, local (processes) or dask")
+    ps.add_argument("--scheduler", default=None, help="address of a running Dask scheduler")
+    ps.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
+    ps.add_argument("--format", default="csv", help="results table: csv or parquet (needs pyarrow)")
+    ps.add_argument("--retry-failed", action="store_true", help="run again the cases that failed")
+    ps.add_argument("--quiet", action="store_true", help="no progress bar")
+    ps.add_argument("--out", default=None, help="output folder (default out/sweep/<study name>)")
+    ps.set_defaults(func=_cmd_sweep)
 
     pm = sub.add_parser("modes", help="carbody modes: table, NPZ and VTU files")
     pm.add_argument("vehicle", help="vehicle file or case name")

@@ -247,3 +247,36 @@ def ride(sweep, quantity, path, outputs=None, title=None):
         title or f"{label} — {st['spectrum']}, {st['duration_s']:g} s, seed {st['seed']}", fontsize=10
     )
     _save(fig, path)
+
+
+def study(rows, x_axis, column, path, spec):
+    """One study output against the first axis; a line per combination of the other axes
+    (seeds pooled: mean with the min–max band)."""
+    import numpy as np
+
+    others = [a for a in spec.axes if a not in (x_axis, "seed")]
+    groups = {}
+    for r in rows:
+        if r.get("status") != "ok" or column not in r:
+            continue
+        key = tuple(r[a] for a in others)
+        groups.setdefault(key, {}).setdefault(r[x_axis], []).append(r[column])
+    fig, ax = plt.subplots(figsize=(6.5, 4.0))
+    for key, by_x in list(groups.items())[:12]:
+        xs = sorted(by_x)
+        vals = [np.asarray(by_x[x], float) for x in xs]
+        label = ", ".join(f"{a}={k}" for a, k in zip(others, key, strict=True)) or column
+        line = ax.plot(xs, [v.mean() for v in vals], "o-", ms=3, label=label)[0]
+        if any(v.size > 1 for v in vals):
+            ax.fill_between(
+                xs, [v.min() for v in vals], [v.max() for v in vals], color=line.get_color(), alpha=0.2
+            )
+    ax.set_xlabel(x_axis)
+    ax.set_ylabel(column)
+    ax.set_title(
+        f"study {spec.name}: {column}" + (" (band: min–max over seeds)" if "seed" in spec.axes else ""),
+        fontsize=9,
+    )
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    _save(fig, path)

@@ -1,0 +1,78 @@
+"""Executors for studies: in process, local processes, or a Dask distributed cluster.
+
+All are ``concurrent.futures.Executor``-like; the Dask one is ``Client.get_executor()``, so
+scheduling stays with Dask.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import multiprocessing
+import os
+from concurrent.futures import ProcessPoolExecutor
+
+KINDS = ("serial", "local", "dask")
+
+
+def _one_thread():
+    """Worker initializer: each worker is one core, so BLAS runs single-threaded.
+
+    The cases' matrices are small (tens of states); threaded BLAS only adds overhead there and
+    oversubscribes the cores that the other workers use.
+    """
+    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ[var] = "1"  # for BLAS libraries loaded later
+    import numpy  # noqa: F401  (load BLAS now, so that the limit below reaches it)
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(1)
+
+
+@contextlib.contextmanager
+def make_executor(kind: str = "local", workers: int | None = None, scheduler: str | None = None):
+    """Yield an executor (None for ``serial``) and shut it down afterwards.
+
+    Parameters
+    ----------
+    kind : {"serial", "local", "dask"}
+    workers : int, optional
+        Worker processes (default: the machine's cores). For ``dask`` without ``scheduler``,
+        the size of the local cluster.
+    scheduler : str, optional
+        Address of a running Dask scheduler (``tcp://host:8786``); without it a
+        ``LocalCluster`` is started.
+    """
+    if kind not in KINDS:
+        raise ValueError(f"--executor must be one of {KINDS}, got {kind!r}")
+    if workers is not None and (int(workers) != workers or workers < 1):
+        raise ValueError(f"--workers must be a positive integer, got {workers!r}")
+    n = int(workers or os.cpu_count() or 1)
+    if kind == "serial":
+        yield None
+    elif kind == "local":
+        # forkserver: workers fork from a clean single-purpose process that has the heavy
+        # modules loaded already, so they start fast without inheriting this process's threads
+        ctx = multiprocessing.get_context("forkserver")
+        ctx.set_forkserver_preload(["numpy", "scipy.linalg", "scipy.signal", "coupling", "cases.study"])
+        ex = ProcessPoolExecutor(max_workers=n, mp_context=ctx, initializer=_one_thread)
+        try:
+            yield ex
+        finally:
+            ex.shutdown(wait=True, cancel_futures=True)
+    else:
+        try:
+            from distributed import Client, LocalCluster
+        except ImportError:
+            raise ValueError("--executor dask needs dask.distributed (pip install 'carbody[dask]')") from None
+        if scheduler:
+            client = Client(scheduler)
+            cluster = None
+        else:
+            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None)
+            client = Client(cluster)
+        try:
+            yield client.get_executor()
+        finally:
+            client.close()
+            if cluster is not None:
+                cluster.close()

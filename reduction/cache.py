@@ -1,0 +1,64 @@
+"""On-disk cache of modal solutions, keyed by a hash of everything that defines them.
+
+The key is the SHA-256 of the canonical JSON of the model parameters (geometry, properties,
+mesh settings, number of modes, damping) plus the cache format version: any changed input
+gives a new key, so a stale entry is never used. Entries are ordinary modal-data files
+(:func:`reduction.io.save_modal_basis`), written atomically, so concurrent workers that
+compute the same entry simply both write the same file.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+
+from .basis import ModalBasis
+from .io import load_modal_basis, save_modal_basis
+
+CACHE_VERSION = 1
+
+
+def cache_key(params: dict) -> str:
+    """Hex SHA-256 of the canonical JSON of ``params`` (and the cache version)."""
+    text = json.dumps({"params": params, "cache_version": CACHE_VERSION}, sort_keys=True, default=float)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+class ModalCache:
+    """Modal bases stored as ``<folder>/<key>.npz``.
+
+    Examples
+    --------
+    >>> cache = ModalCache("out/study/modal_cache")              # doctest: +SKIP
+    >>> basis = cache.get(params, lambda: beam_modal_basis(...))  # doctest: +SKIP
+    """
+
+    def __init__(self, folder):
+        self.folder = Path(folder)
+        self.hits = 0
+        self.misses = 0
+
+    def path(self, params: dict) -> Path:
+        return self.folder / f"{cache_key(params)}.npz"
+
+    def get(self, params: dict, compute) -> ModalBasis:
+        """The cached basis for ``params``, or ``compute()`` stored under its key."""
+        p = self.path(params)
+        if p.is_file():
+            try:
+                basis = load_modal_basis(p)
+            except (ValueError, OSError, KeyError):
+                basis = None  # unreadable entry: recompute and overwrite
+            if basis is not None and basis.source.get("cache_params") == json.loads(
+                json.dumps(params, default=float)
+            ):
+                self.hits += 1
+                return basis
+        self.misses += 1
+        basis = compute()
+        from dataclasses import replace
+
+        basis = replace(basis, source={**basis.source, "cache_params": params})
+        save_modal_basis(basis, p)
+        return basis

@@ -1,0 +1,202 @@
+"""Parameter studies: executors (serial, local processes, Dask), resume, failures, modal cache."""
+
+import json
+
+import numpy as np
+import pytest
+
+from cases.cli import main
+from cases.executors import make_executor
+from cases.study import case_id, load_study, read_written, run_study, write_results
+from reduction.cache import ModalCache, cache_key
+
+STUDY = """
+[study]
+name = "small"
+vehicle = "paper_set_a"
+
+[axes]
+speed_kmh = [200, 300]
+seed = [1, 2]
+mount = ["kelvin_voigt", "three_element"]
+
+[settings]
+duration_s = 10.0
+
+[outputs]
+collect = ["rms", "sperling", "frf_peak", "modal_frequencies"]
+points = ["carbody_centre", "equipment"]
+plot = ["rms_carbody_centre"]
+"""
+
+NUMERIC = (
+    "rms_carbody_centre",
+    "rms_equipment",
+    "sperling_carbody_centre",
+    "frf_peak_equipment",
+    "f_vehicle_bending_hz",
+)
+
+
+@pytest.fixture
+def study_file(tmp_path):
+    p = tmp_path / "small.toml"
+    p.write_text(STUDY)
+    return p
+
+
+@pytest.fixture(scope="module")
+def serial_rows(tmp_path_factory):
+    d = tmp_path_factory.mktemp("serial")
+    p = d / "small.toml"
+    p.write_text(STUDY)
+    res = run_study(load_study(p), d / "out", progress=False)
+    return {r["case_id"]: r for r in res.rows}
+
+
+def _same(rows_a, rows_b):
+    assert set(rows_a) == set(rows_b)
+    for k, a in rows_a.items():
+        b = rows_b[k]
+        assert a["status"] == b["status"] == "ok"
+        for col in NUMERIC:
+            assert a[col] == b[col], (k, col)
+
+
+def test_cases_are_the_product_of_the_axes_with_stable_ids(study_file):
+    s = load_study(study_file)
+    cases = s.cases()
+    assert len(cases) == 8
+    assert len({c["case_id"] for c in cases}) == 8
+    assert case_id({"seed": 1, "speed_kmh": 200}) == case_id({"speed_kmh": 200, "seed": 1})
+
+
+def test_serial_results_are_physical(serial_rows):
+    rows = list(serial_rows.values())
+    assert all(r["status"] == "ok" for r in rows)
+    by = {(r["speed_kmh"], r["seed"], r["mount"]): r for r in rows}
+    for seed in (1, 2):
+        for mount in ("kelvin_voigt", "three_element"):
+            assert by[(300, seed, mount)]["rms_carbody_centre"] > by[(200, seed, mount)]["rms_carbody_centre"]
+    assert 9.0 < rows[0]["f_vehicle_bending_hz"] < 14.0
+
+
+def test_local_processes_equal_the_serial_run(tmp_path, study_file, serial_rows):
+    with make_executor("local", workers=2) as ex:
+        res = run_study(load_study(study_file), tmp_path / "local", executor=ex, progress=False)
+    _same(serial_rows, {r["case_id"]: r for r in res.rows})
+    assert len({r["pid"] for r in res.rows}) >= 1
+
+
+def test_dask_local_cluster_equals_the_serial_run(tmp_path, study_file, serial_rows):
+    pytest.importorskip("distributed")
+    from distributed import Client, LocalCluster
+
+    with (
+        LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster,
+        Client(cluster) as client,
+    ):
+        res = run_study(
+            load_study(study_file), tmp_path / "dask", executor=client.get_executor(), progress=False
+        )
+    _same(serial_rows, {r["case_id"]: r for r in res.rows})
+
+
+def test_interrupted_study_resumes_without_running_a_case_twice(tmp_path, study_file, serial_rows):
+    s = load_study(study_file)
+    out = tmp_path / "resume"
+    first = run_study(s, out, progress=False)
+    assert first.ran == 8
+    lines = (out / "cases.jsonl").read_text().splitlines()
+    # an interruption after three cases, the fourth half written
+    (out / "cases.jsonl").write_text("\n".join(lines[:3]) + "\n" + lines[3][:40])
+    again = run_study(s, out, progress=False)
+    assert again.skipped == 3 and again.ran == 5
+    written = [
+        json.loads(x)
+        for x in (out / "cases.jsonl").read_text().splitlines()
+        if x.startswith("{") and x.endswith("}")
+    ]
+    ids = [r["case_id"] for r in written]
+    assert len(ids) == len(set(ids)) == 8
+    _same(serial_rows, {r["case_id"]: r for r in again.rows})
+    # a third run has nothing to do
+    assert run_study(s, out, progress=False).ran == 0
+
+
+def test_a_failing_case_is_recorded_and_does_not_stop_the_others(tmp_path):
+    p = tmp_path / "bad.toml"
+    p.write_text(STUDY.replace('mount = ["kelvin_voigt", "three_element"]', "equipment_xi_m = [0.0, 20.0]"))
+    res = run_study(load_study(p), tmp_path / "out", progress=False)
+    bad = [r for r in res.rows if r["status"] != "ok"]
+    assert len(bad) == 4 and res.failed == 4
+    assert all(r["equipment_xi_m"] == 20.0 and "outside the carbody" in r["error"] for r in bad)
+    assert all(r["rms_carbody_centre"] > 0 for r in res.rows if r["status"] == "ok")
+    files = write_results(load_study(p), res)
+    assert (tmp_path / "out" / "results.csv").is_file() and len(files) == 2
+
+
+def test_modal_cache_hits_and_invalidates(tmp_path):
+    from fem import Beam, assemble_beam
+    from reduction import beam_modal_basis
+
+    cache = ModalCache(tmp_path)
+    calls = []
+
+    def compute(ei):
+        def f():
+            calls.append(ei)
+            return beam_modal_basis(assemble_beam(Beam.uniform(25.0, ei, 874.0), 16), 2)
+
+        return f
+
+    p1 = {"EI": 2.85e9, "n_elements": 16}
+    a = cache.get(p1, compute(2.85e9))
+    b = cache.get(p1, compute(2.85e9))
+    assert calls == [2.85e9] and cache.hits == 1 and cache.misses == 1
+    assert np.array_equal(a.shapes, b.shapes)
+    p2 = {"EI": 3.0e9, "n_elements": 16}
+    assert cache_key(p2) != cache_key(p1)
+    c = cache.get(p2, compute(3.0e9))
+    assert calls == [2.85e9, 3.0e9]
+    assert c.f_hz[0] == pytest.approx(a.f_hz[0] * np.sqrt(3.0 / 2.85), rel=1e-9)
+    assert len(list(tmp_path.glob("*.npz"))) == 2
+
+
+def test_mesh_study_reuses_cached_fe_modes(tmp_path):
+    s = load_study("mesh_refinement")
+    out = tmp_path / "mesh"
+    res = run_study(s, out, progress=False)
+    assert all(r["status"] == "ok" for r in res.rows)
+    assert len(list((out / "modal_cache").glob("*.npz"))) == len(s.axes["n_elements"])
+    f = {r["n_elements"]: r["f_vert_bend_1_hz"] for r in res.rows if r["mount"] == "original"}
+    err = [abs(f[n] / f[32] - 1) for n in (2, 4, 8)]
+    assert err[0] > err[1] > err[2]  # converging with the mesh
+
+
+def test_study_file_errors(tmp_path):
+    p = tmp_path / "s.toml"
+    p.write_text(STUDY.replace("seed = [1, 2]", "wind = [1, 2]"))
+    with pytest.raises(ValueError, match="unknown axis 'wind'"):
+        load_study(p)
+    p.write_text(STUDY.replace("speed_kmh = [200, 300]", "speed_kmh = [0, 300]"))
+    with pytest.raises(ValueError, match=r"axes.speed_kmh must hold positive numbers of km/h, got 0"):
+        load_study(p)
+    p.write_text(STUDY.replace('"frf_peak",', '"comfort",'))
+    with pytest.raises(ValueError, match="unknown outputs"):
+        load_study(p)
+    with pytest.raises(FileNotFoundError, match="ride_speed_seed"):
+        load_study(tmp_path / "missing.toml")
+    with pytest.raises(ValueError, match="--executor"):
+        with make_executor("cloud"):
+            pass
+
+
+def test_sweep_command(tmp_path, study_file, capsys):
+    out = tmp_path / "cli"
+    assert main(["sweep", str(study_file), "--executor", "serial", "--quiet", "--out", str(out)]) == 0
+    assert "ran 8 cases (0 failed)" in capsys.readouterr().out
+    assert (out / "results.csv").is_file() and (out / "rms_carbody_centre.png").is_file()
+    assert main(["sweep", str(study_file), "--executor", "serial", "--quiet", "--out", str(out)]) == 0
+    assert "ran 0 cases (0 failed), 8 already done" in capsys.readouterr().out
+    assert len(read_written(out / "cases.jsonl")) == 8
