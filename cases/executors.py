@@ -9,6 +9,7 @@ from __future__ import annotations
 import contextlib
 import multiprocessing
 import os
+import sys
 from concurrent.futures import ProcessPoolExecutor
 
 KINDS = ("serial", "local", "dask")
@@ -26,6 +27,10 @@ def _one_thread():
     from threadpoolctl import threadpool_limits
 
     threadpool_limits(1)
+
+
+def _noop(x):
+    return x
 
 
 @contextlib.contextmanager
@@ -50,11 +55,12 @@ def make_executor(kind: str = "local", workers: int | None = None, scheduler: st
     if kind == "serial":
         yield None
     elif kind == "local":
-        # forkserver: workers fork from a clean single-purpose process that has the heavy
-        # modules loaded already, so they start fast without inheriting this process's threads
-        ctx = multiprocessing.get_context("forkserver")
-        ctx.set_forkserver_preload(["numpy", "scipy.linalg", "scipy.signal", "coupling", "cases.study"])
+        # fork: workers start in milliseconds with every module already loaded. They are
+        # forked here, before the caller starts any thread of its own (progress bars); BLAS
+        # (OpenBLAS) is fork-safe. Elsewhere than Linux, the platform default is used.
+        ctx = multiprocessing.get_context("fork") if sys.platform == "linux" else None
         ex = ProcessPoolExecutor(max_workers=n, mp_context=ctx, initializer=_one_thread)
+        list(ex.map(_noop, range(n)))  # start every worker now
         try:
             yield ex
         finally:

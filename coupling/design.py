@@ -9,6 +9,7 @@ mounts for per-mount values.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -65,8 +66,12 @@ def mass_ratio(vehicle: Vehicle, equipment: str, mode: int = 0) -> MassRatio:
     return MassRatio(phi, mu, mu * phi**2, mu_r, m_red, float(basis.omega[mode]))
 
 
+@functools.lru_cache(maxsize=512)
 def single_mode_design(mu, kind: str, method: str) -> dva.Design:
-    """A dimensionless design: ``kind`` in KINDS, ``method`` 'closed-form' or 'hinf'."""
+    """A dimensionless design: ``kind`` in KINDS, ``method`` 'closed-form' or 'hinf'.
+
+    Pure in its arguments, so results are memoised (studies ask for the same μ_e many times).
+    """
     table = {
         ("kelvin_voigt", "closed-form"): dva.den_hartog,
         ("kelvin_voigt", "hinf"): dva.kelvin_voigt_hinf,
@@ -103,7 +108,7 @@ def design_mount(vehicle, equipment, kind, method="closed-form", refined=False, 
     mr = mass_ratio(vehicle, equipment, mode)
     mu = mr.mu_refined if refined else mr.mu_e
     m = mr.reduced_mass if refined else vehicle.unit(equipment).mass
-    design = single_mode_design(mu, kind, method)
+    design = single_mode_design(float(mu), kind, method)
     return mount_from_design(design, m, mr.omega_r), design, mr
 
 

@@ -96,10 +96,16 @@ class TimeSolver:
         self.Gamma_b = (Psi1 @ B0 + Psi0 @ B1) / dt
         self.Gamma_a = Psi0 @ B0 - self.Gamma_b
         lam, V, Vinv = ss.eigen
-        self._lam, self._V = lam, V
-        self._pole = np.exp(lam * dt)
-        self._Ga = Vinv @ self.Gamma_a
-        self._Gb = Vinv @ self.Gamma_b
+        # A is real: modal states come in conjugate pairs, s = V η = 2 Re(V₊ η₊) + V_r η_r,
+        # so only the upper-half-plane poles (complex) and the real poles (real) are filtered
+        tol = 1e-9 * np.abs(lam)
+        up, real = lam.imag > tol, np.abs(lam.imag) <= tol
+        if np.count_nonzero(up) * 2 + np.count_nonzero(real) != lam.size:
+            raise ValueError("the state matrix has unpaired complex poles")
+        self._pole_up, self._pole_real = np.exp(lam[up] * dt), np.exp(lam[real].real * dt)
+        self._V_up, self._V_real = 2 * V[:, up], V[:, real].real
+        G = np.hstack([self.Gamma_a, self.Gamma_b])
+        self._G_up, self._G_real = Vinv[up] @ G, (Vinv[real] @ G).real
         # outputs: displacement = R P s; acceleration = R P_a ṡ (massive DOFs), ṡ = A s + B0 u + B1 u̇
         if np.any(np.abs(rows[:, model.massless]) > 0):
             raise ValueError("outputs must not involve the massless Maxwell nodes")
@@ -125,11 +131,15 @@ class TimeSolver:
             raise ValueError("wheelset inputs contain NaN or infinite values")
         nt = u.shape[1]
         if method == "modal":
-            g = self._Ga @ u[:, :-1] + self._Gb @ u[:, 1:]  # (ns, n_t - 1), complex
-            eta = np.zeros((self._lam.size, nt), dtype=complex)
-            for i, p in enumerate(self._pole):
-                eta[i, 1:] = lfilter([1.0], [1.0, -p], g[i])
-            s = (self._V @ eta).real
+            uu = np.vstack([u[:, :-1], u[:, 1:]])  # (8, n_t - 1): u_k and u_{k+1}
+            g_up, g_real = self._G_up @ uu, self._G_real @ uu
+            eta_up = np.zeros((self._pole_up.size, nt), dtype=complex)
+            eta_real = np.zeros((self._pole_real.size, nt))
+            for i, p in enumerate(self._pole_up):
+                eta_up[i, 1:] = lfilter([1.0], [1.0, -p], g_up[i])
+            for i, p in enumerate(self._pole_real):
+                eta_real[i, 1:] = lfilter([1.0], [1.0, -p], g_real[i])
+            s = (self._V_up @ eta_up).real + self._V_real @ eta_real
         elif method == "loop":
             s = np.zeros((self.Phi.shape[0], nt))
             for k in range(nt - 1):

@@ -1,0 +1,51 @@
+"""A 200-case ride study (10 speeds × 10 seeds × 2 designs, 60 s each): 2 local workers vs 1.
+
+Targets: under 60 s on 2 cores, and at least 1.7x faster on 2 workers than serially (both with
+single-threaded BLAS, as the workers run).
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+import time
+
+from cases.executors import make_executor
+from cases.study import load_study, run_study
+
+
+def _timed(kind, workers):
+    study = load_study("ride_speed_seed")
+    with tempfile.TemporaryDirectory() as out:
+        t0 = time.perf_counter()
+        with make_executor(kind, workers) as ex:
+            res = run_study(study, out, executor=ex, progress=False)
+        return time.perf_counter() - t0, res
+
+
+def run() -> dict:
+    t1, r1 = _timed("serial", 1)
+    t2, r2 = _timed("local", 2)
+    same = all(
+        a["rms_carbody_centre"] == b["rms_carbody_centre"] for a, b in zip(r1.rows, r2.rows, strict=True)
+    )
+    return {
+        "ride_study_200": {
+            "cases": len(r1.rows),
+            "cores": os.cpu_count(),
+            "serial_s": t1,
+            "two_workers_s": t2,
+            "speedup": t1 / t2,
+            "identical_results": same,
+            "target": "2 workers < 60 s, speedup >= 1.7",
+            "met": bool(t2 < 60 and t1 / t2 >= 1.7),
+        }
+    }
+
+
+def report(r: dict) -> str:
+    s = r["ride_study_200"]
+    return (
+        f"ride study {s['cases']} cases: serial {s['serial_s']:.1f} s, 2 local workers {s['two_workers_s']:.1f} s "
+        f"({s['speedup']:.2f}x, identical results: {s['identical_results']}; target < 60 s and >= 1.7x, met: {s['met']})"
+    )
