@@ -168,6 +168,7 @@ class BeamModel:
     mass: sp.csr_matrix
     w_dofs: np.ndarray
     slope_dofs: np.ndarray
+    kind: str = "euler-bernoulli-fe"
 
     @property
     def n_dofs(self) -> int:

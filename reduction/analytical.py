@@ -131,3 +131,79 @@ def euler_bernoulli_modes(
             "mass_per_length_kg_m": float(mass_per_length),
         },
     )
+
+
+def _timoshenko_determinants(omega, h, EI, kGA, rhoA, rhoI):
+    """Free–free frequency determinants (symmetric, antisymmetric) of a uniform Timoshenko
+    beam of half length h, scaled by 1/cosh(αh) so that they cannot overflow."""
+    w2 = omega**2
+    a, b, c = kGA * EI, w2 * (kGA * rhoI + rhoA * EI), rhoA * w2 * (rhoI * w2 - kGA)
+    disc = np.sqrt(b**2 - 4 * a * c)
+    s1, s2 = (-b + disc) / (2 * a), (-b - disc) / (2 * a)  # s1 > 0 > s2 below the shear cut-off
+    al, be = np.sqrt(s1), np.sqrt(-s2)
+    p = (kGA * al**2 + rhoA * w2) / (kGA * al)  # θ/w ratio of the cosh/sinh terms
+    q = (rhoA * w2 - kGA * be**2) / (kGA * be)  # θ/w ratio of the cos/sin terms
+    t = np.tanh(al * h)
+    sym = -p * al * (be + q) * np.sin(be * h) - q * be * (al - p) * t * np.cos(be * h)
+    anti = p * al * t * (be + q) * np.cos(be * h) - q * be * (al - p) * np.sin(be * h)
+    return sym, anti
+
+
+def timoshenko_free_free_hz(
+    length, bending_stiffness, shear_stiffness, mass_per_length, rotary_inertia, n_modes=3
+):
+    """Exact elastic frequencies [Hz] of a uniform free–free Timoshenko beam.
+
+    With w = Σ C e^{kx}, the two wavenumbers follow from
+    κGA·EI k⁴ + ω²(κGA ρI + ρA EI) k² + ρA ω²(ρI ω² − κGA) = 0 (one real α, one imaginary iβ
+    below the shear cut-off √(κGA/ρI)). Splitting into modes symmetric and antisymmetric about
+    the centre and imposing M = EI θ' = 0 and V = κGA (w' − θ) = 0 at the free end gives two
+    2×2 determinants, written with tanh(αL/2) so that slender beams do not overflow; their roots
+    are bracketed on a fine grid and refined with Brent's method. In the slender limit they
+    reduce to the Euler–Bernoulli roots βL = 4.7300407, 7.8532046, …
+
+    Parameters
+    ----------
+    length : float
+        L [m].
+    bending_stiffness, shear_stiffness : float
+        EI [N m²] and κGA [N].
+    mass_per_length, rotary_inertia : float
+        ρA [kg/m] and ρI [kg m].
+    n_modes : int
+        Number of elastic modes (the lowest, both symmetries).
+    """
+    for name, v, unit in (
+        ("length", length, "m"),
+        ("bending_stiffness", bending_stiffness, "N m²"),
+        ("shear_stiffness", shear_stiffness, "N"),
+        ("mass_per_length", mass_per_length, "kg/m"),
+    ):
+        if not np.isfinite(v) or v <= 0:
+            raise ValueError(f"{name} must be a positive number of {unit}, got {v!r}")
+    if not np.isfinite(rotary_inertia) or rotary_inertia <= 0:
+        raise ValueError(f"rotary_inertia must be a positive number of kg m, got {rotary_inertia!r}")
+    h = length / 2
+    args = (h, bending_stiffness, shear_stiffness, mass_per_length, rotary_inertia)
+    w_eb = free_free_roots(n_modes + 1)[-1] ** 2 * np.sqrt(bending_stiffness / (mass_per_length * length**4))
+    w_cut = np.sqrt(shear_stiffness / rotary_inertia)
+    w_max = min(1.05 * w_eb, 0.999 * w_cut)
+    grid = np.linspace(1e-6 * w_max, w_max, 20001)
+    roots = []
+    for k in (0, 1):
+        vals = _timoshenko_determinants(grid, *args)[k]
+        idx = np.flatnonzero(np.sign(vals[:-1]) * np.sign(vals[1:]) < 0)
+        for i in idx:
+            roots.append(
+                brentq(
+                    lambda w, k=k: _timoshenko_determinants(w, *args)[k],
+                    grid[i],
+                    grid[i + 1],
+                    xtol=1e-14,
+                    rtol=1e-13,
+                )
+            )
+    roots = np.sort(roots)
+    if roots.size < n_modes:
+        raise ValueError(f"only {roots.size} modes lie below the shear cut-off {w_cut / (2 * np.pi):.1f} Hz")
+    return roots[:n_modes] / (2 * np.pi)

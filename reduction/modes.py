@@ -140,7 +140,7 @@ def beam_modal_basis(
 
     Parameters
     ----------
-    model : fem.beam.BeamModel or compatible
+    model : fem.beam.BeamModel, fem.timoshenko.TimoshenkoModel or compatible
         Anything with ``stiffness``, ``mass`` (sparse), ``nodes`` (x [m] in [0, L]),
         ``beam.length`` and ``interpolation(x, derivative)``.
     n_modes : int
@@ -187,8 +187,10 @@ def beam_modal_basis(
         length=L,
         points={k: float(v) for k, v in points.items()},
         source={
-            "model": "euler-bernoulli-fe",
-            "element": "ElementLineHermite",
+            "model": getattr(model, "kind", "euler-bernoulli-fe"),
+            "element": "ElementLineP2 x2 (w, theta)"
+            if getattr(model, "kind", "") == "timoshenko-fe"
+            else "ElementLineHermite",
             "n_elements": int(len(model.nodes) - 1),
             "element_size_m": float(np.max(np.diff(model.nodes))),
             "n_dofs": int(model.stiffness.shape[0]),
