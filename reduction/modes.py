@@ -54,6 +54,8 @@ def solve_free_free(
     expected_rigid: int | None = None,
     rigid_cutoff_hz: float = 0.5,
     shift_hz: float = 1.0,
+    solver: str = "auto",
+    tol: float = 1e-10,
 ) -> EigenSolution:
     """Lowest modes of an unsupported structure, rigid-body modes included and counted.
 
@@ -72,6 +74,10 @@ def solve_free_free(
         carbody elastic modes start above 5 Hz.
     shift_hz : float
         Shift-invert point −(2π·shift_hz)² for the sparse Lanczos path [Hz].
+    solver : {"auto", "pardiso", "superlu"}
+        Factorisation of K − σM on the sparse path (see :mod:`reduction.solvers`).
+    tol : float
+        Lanczos tolerance of the sparse path.
 
     Returns
     -------
@@ -91,10 +97,13 @@ def solve_free_free(
         Md = mass.toarray() if sp.issparse(mass) else np.asarray(mass)
         lam, vec = la.eigh(Kd, Md, subset_by_index=(0, n_want - 1))
     else:
+        from .solvers import factorize
+
         sigma = -((2 * np.pi * shift_hz) ** 2)
-        lam, vec = spla.eigsh(
-            sp.csc_matrix(stiffness), k=n_want, M=sp.csc_matrix(mass), sigma=sigma, which="LM"
-        )
+        K, M = sp.csr_matrix(stiffness), sp.csr_matrix(mass)
+        factor = factorize(K - sigma * M, solver)
+        op = spla.LinearOperator(K.shape, matvec=factor.solve, dtype=float)
+        lam, vec = spla.eigsh(K, k=n_want, M=M, sigma=sigma, which="LM", OPinv=op, tol=tol)
         order = np.argsort(lam)
         lam, vec = lam[order], vec[:, order]
         # Lanczos vectors are M-orthonormal only to solver tolerance: renormalise

@@ -1,0 +1,111 @@
+"""Thin-walled carbody cross-sections: polygons in the (y, z) plane and their beam properties.
+
+A section is a closed polygon of wall mid-lines with one wall thickness (a single-cell tube):
+the floor at z = 0, y lateral. Beam properties follow from thin-wall theory: area A, second
+moment I about the horizontal centroidal axis, and the shear area A_s of the closed cell under
+vertical shear (shear flow q = q_open + q₀ with no twist, A_s = V²/∮ q²/t ds), which gives the
+Timoshenko shear stiffness κGA = G·A_s.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .beam import _check_positive
+
+
+@dataclass(frozen=True)
+class Section:
+    """Closed thin-walled section: polygon vertices (y, z) [m], counter-clockwise, floor first."""
+
+    vertices: tuple
+    thickness: float
+    name: str = "section"
+
+    def __post_init__(self):
+        v = np.asarray(self.vertices, dtype=float)
+        if v.ndim != 2 or v.shape[1] != 2 or v.shape[0] < 3:
+            raise ValueError("section vertices must be at least 3 (y, z) pairs [m]")
+        _check_positive("wall thickness", self.thickness, "m")
+        edges = np.linalg.norm(np.roll(v, -1, axis=0) - v, axis=1)
+        if np.any(edges <= 0):
+            raise ValueError("section vertices must be distinct")
+        object.__setattr__(self, "vertices", tuple(map(tuple, v)))
+
+    @property
+    def points(self) -> np.ndarray:
+        return np.asarray(self.vertices)
+
+    @property
+    def edges(self):
+        """(start, end) vertex pairs of the walls."""
+        p = self.points
+        return [(p[i], p[(i + 1) % len(p)]) for i in range(len(p))]
+
+    @property
+    def perimeter(self) -> float:
+        return float(sum(np.linalg.norm(b - a) for a, b in self.edges))
+
+    @property
+    def width(self) -> float:
+        return float(np.ptp(self.points[:, 0]))
+
+    @property
+    def height(self) -> float:
+        return float(np.ptp(self.points[:, 1]))
+
+    def _walk(self, n_per_edge=400):
+        """Mid-points, lengths and z of small wall pieces around the loop."""
+        pts, ds = [], []
+        for a, b in self.edges:
+            s = (np.arange(n_per_edge) + 0.5) / n_per_edge
+            pts.append(a + np.outer(s, b - a))
+            ds.append(np.full(n_per_edge, np.linalg.norm(b - a) / n_per_edge))
+        return np.vstack(pts), np.concatenate(ds)
+
+    def properties(self) -> dict:
+        """A [m²], z of the centroid [m], I about it [m⁴] (vertical bending), A_s [m²]."""
+        t = self.thickness
+        p, ds = self._walk()
+        A = t * ds.sum()
+        zc = float((p[:, 1] * ds).sum() * t / A)
+        z = p[:, 1] - zc
+        # I of each straight wall piece about the centroid, exact for thin walls
+        I = 0.0
+        for a, b in self.edges:
+            za, zb = a[1] - zc, b[1] - zc
+            L = np.linalg.norm(b - a)
+            I += t * L * (za**2 + za * zb + zb**2) / 3
+        # shear flow under unit vertical shear: q_open = −(1/I) ∫ t z ds, closed by q0 (no twist)
+        q_open = -np.cumsum(t * z * ds) / I
+        q0 = -np.sum(q_open * ds / t) / np.sum(ds / t)
+        q = q_open + q0
+        As = 1.0 / np.sum(q**2 / t * ds)
+        return {"area_m2": A, "centroid_z_m": zc, "second_moment_m4": I, "shear_area_m2": As}
+
+
+def box_section(width, height, thickness) -> Section:
+    """Rectangular tube: floor, right side wall, roof, left side wall (mid-line dimensions, m)."""
+    _check_positive("section width", width, "m")
+    _check_positive("section height", height, "m")
+    w = width / 2
+    return Section(((-w, 0.0), (w, 0.0), (w, height), (-w, height)), thickness, "box")
+
+
+def car_section(width, height, side_height, roof_width, thickness) -> Section:
+    """Car-shaped tube: floor, side walls up to ``side_height``, cant rails sloping in to a roof of
+    ``roof_width`` at ``height`` (mid-line dimensions, m)."""
+    for name, v in (
+        ("width", width),
+        ("height", height),
+        ("side_height", side_height),
+        ("roof_width", roof_width),
+    ):
+        _check_positive(f"section {name}", v, "m")
+    if not (side_height < height and roof_width < width):
+        raise ValueError("a car section needs side_height < height and roof_width < width")
+    w, r = width / 2, roof_width / 2
+    verts = ((-w, 0.0), (w, 0.0), (w, side_height), (r, height), (-r, height), (-w, side_height))
+    return Section(verts, thickness, "car")

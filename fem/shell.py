@@ -1,0 +1,345 @@
+"""Thin-walled carbody as flat facet shells on scikit-fem 2-D panel meshes.
+
+Each flat panel (a wall of the extruded section, or an end wall) is a ``MeshQuad`` in its own
+plane with the 9-node ``ElementQuad2``. On it, six scalar fields: membrane displacements
+(u₁, u₂), deflection w, rotations (ψ₁, ψ₂) of a Reissner–Mindlin plate, and a drilling rotation
+r₃. Energies:
+
+* membrane, plane stress: ½∫ εᵀ C_m ε, C_m = E t/(1−ν²)[1 ν 0; ν 1 0; 0 0 (1−ν)/2];
+* plate bending: the same with C_b = b · E t³/(12(1−ν²)) on κ = (ψ₁,₁, ψ₂,₂, ψ₁,₂ + ψ₂,₁); the factor
+  b sets the wall's bending stiffness apart from its membrane stiffness (an equivalent sandwich or
+  extrusion wall);
+* transverse shear ½∫ κ_s G t |∇w + ψ|², κ_s = 5/6, integrated with 2×2 points (selective
+  reduced integration: full 3×3 integration locks in thin walls);
+* drilling ½∫ α G t (r₃ − ½(u₂,₁ − u₁,₂))², α = 0.01: a penalty against the membrane's own
+  rotation, invariant under rigid-body motion (a plain spring on r₃ is not, and gives spurious
+  near-zero modes);
+* mass ρt on the translations and ρt³/12 on the rotations.
+
+Local fields map to 6-DOF global nodes (U, R) by u₁ = t₁·U, u₂ = t₂·U, w = n·U, ψ₁ = t₂·R,
+ψ₂ = −t₁·R, r₃ = n·R; panels share the nodes of common edges (merged by rounded coordinates).
+The seven scalar matrices per panel come from scikit-fem (its fast scalar path); the 6-field
+combination, the transformation and the scatter are sparse-matrix products, so the generic
+vector-form assembly (slow for 6 fields × 9 nodes) is never needed.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+from skfem import Basis, BilinearForm, ElementQuad2, MeshQuad, asm
+
+from .beam import _check_positive
+from .sections import Section
+
+KAPPA_S = 5 / 6
+DRILL = 0.01
+FULL, REDUCED = 4, 3  # scikit-fem intorder: 3×3 and 2×2 Gauss points on quads
+
+
+@dataclass(frozen=True)
+class Wall:
+    """Equivalent wall: thickness t [m], Young's modulus E [Pa], Poisson's ratio, bending factor b
+    (plate bending stiffness b·E t³/12(1−ν²)), and density ρ [kg/m³] (None: set from the
+    carbody mass)."""
+
+    thickness: float
+    youngs_modulus: float
+    poisson_ratio: float = 0.3
+    bending_factor: float = 1.0
+    density: float | None = None
+
+    def __post_init__(self):
+        _check_positive("wall thickness", self.thickness, "m")
+        _check_positive("wall youngs_modulus", self.youngs_modulus, "Pa")
+        _check_positive("wall bending_factor", self.bending_factor, "-")
+        if not 0 <= self.poisson_ratio < 0.5:
+            raise ValueError(f"wall poisson_ratio must lie in [0, 0.5), got {self.poisson_ratio!r}")
+
+    @property
+    def shear_modulus(self) -> float:
+        return self.youngs_modulus / (2 * (1 + self.poisson_ratio))
+
+
+@dataclass(frozen=True)
+class ShellCarbody:
+    """Carbody tube of length L [m] with a polygonal section, optional end walls, smeared mass.
+
+    Parameters
+    ----------
+    length : float
+    section : Section
+    wall : Wall
+    mass : float, optional
+        Total carbody mass [kg]; if given, the wall density is set so that the model carries it
+        (smeared structure, interior and equipment not modelled separately).
+    end_walls : bool
+        Close both ends (rectangular sections only).
+    lumped : tuple of (x [m], mass [kg])
+        Point masses on the floor centre line (equipment), spread over the nearest floor nodes.
+    """
+
+    length: float
+    section: Section
+    wall: Wall
+    mass: float | None = None
+    end_walls: bool = False
+    lumped: tuple = field(default_factory=tuple)
+
+    def __post_init__(self):
+        _check_positive("carbody length", self.length, "m")
+        if self.mass is not None:
+            _check_positive("carbody mass", self.mass, "kg")
+        if self.mass is None and self.wall.density is None:
+            raise ValueError("give the carbody mass or the wall density")
+        if self.end_walls and len(self.section.vertices) != 4:
+            raise ValueError("end walls are implemented for rectangular (4-sided) sections only")
+        for x, m in self.lumped:
+            if not 0 <= x <= self.length:
+                raise ValueError(f"lumped mass at x = {x} m lies outside the carbody [0, {self.length}] m")
+            _check_positive("lumped mass", m, "kg")
+
+    def wall_area(self) -> float:
+        a = self.section.perimeter * self.length
+        if self.end_walls:
+            a += 2 * self.section.width * self.section.height
+        return a
+
+
+@dataclass(frozen=True)
+class ShellModel:
+    """Assembled shell carbody.
+
+    Attributes
+    ----------
+    stiffness, mass : scipy.sparse.csr_matrix
+        On 6 DOFs per node, ordered node-major: (Ux, Uy, Uz, Rx, Ry, Rz).
+    nodes : ndarray, shape (n_nodes, 3)
+        x along the carbody (0…L), y lateral, z up (floor at 0) [m].
+    floor_nodes : ndarray of int
+        Nodes on the floor panel.
+    carbody : ShellCarbody
+    mesh_size : float
+    density : float
+        Wall density used [kg/m³].
+    panels : list of dict
+        Per panel: mesh, basis and local axes (for probes and VTU output).
+    """
+
+    stiffness: sp.csr_matrix
+    mass: sp.csr_matrix
+    nodes: np.ndarray
+    floor_nodes: np.ndarray
+    carbody: ShellCarbody
+    mesh_size: float
+    density: float
+    panels: list
+    kind: str = "shell"
+
+    @property
+    def n_dofs(self) -> int:
+        return self.stiffness.shape[0]
+
+    def dof(self, node, component) -> np.ndarray:
+        """Global DOF index of ``component`` (0–5: Ux, Uy, Uz, Rx, Ry, Rz) at ``node``."""
+        return 6 * np.asarray(node) + component
+
+    def floor_line(self, x) -> sp.csr_matrix:
+        """Operator: DOF vector → vertical displacement Uz on the floor centre line (y = 0) at
+        positions ``x`` [m], exact (scikit-fem probes of the floor panel's Q9 field)."""
+        x = np.atleast_1d(np.asarray(x, dtype=float))
+        if np.any(x < -1e-9) or np.any(x > self.carbody.length + 1e-9):
+            raise ValueError(f"positions {x.tolist()} m lie outside the carbody [0, {self.carbody.length}] m")
+        floor = self.panels[0]
+        s0 = float(floor["width"]) / 2  # panel coordinate of y = 0
+        P = floor["basis"].probes(np.vstack([np.clip(x, 0, self.carbody.length), np.full_like(x, s0)]))
+        # w on the floor = n·U with n = ±e_z: pick Uz of the panel's global nodes
+        cols = self.dof(floor["global_nodes"], 2)
+        sign = float(np.sign(floor["axes"][2][2]))
+        P = sp.csr_matrix(P)
+        return sp.csr_matrix((P.data * sign, cols[P.indices], P.indptr), shape=(x.size, self.n_dofs))
+
+
+# --- scalar forms -------------------------------------------------------------------------------
+
+
+@BilinearForm
+def _m0(u, v, w):
+    return u * v
+
+
+def _dd(i, j):
+    @BilinearForm
+    def form(u, v, w):
+        return u.grad[i] * v.grad[j]
+
+    return form
+
+
+def _ev(i):
+    @BilinearForm
+    def form(u, v, w):  # trial derivative × test value
+        return u.grad[i] * v
+
+    return form
+
+
+_D = [[_dd(i, j) for j in range(2)] for i in range(2)]
+_E = [_ev(i) for i in range(2)]
+
+
+def _scalar_matrices(basis):
+    M0 = asm(_m0, basis)
+    D = [[asm(_D[i][j], basis) for j in range(2)] for i in range(2)]  # D[i][j]: ∂ᵢ trial, ∂ⱼ test
+    E = [asm(_E[i], basis) for i in range(2)]  # ∂ᵢ trial × test value
+    return M0, D, E
+
+
+def _panel_matrices(full, reduced, wall: Wall, rho: float):
+    """Local 6-field stiffness and mass of one panel (fields: u1 u2 w ψ1 ψ2 r3)."""
+    E_, nu, t = wall.youngs_modulus, wall.poisson_ratio, wall.thickness
+    G = wall.shear_modulus
+    M0, D, E = _scalar_matrices(full)
+    M0r, Dr, Er = _scalar_matrices(reduced)
+    F = [e.T for e in E]  # trial value × test derivative
+    Fr = [e.T for e in Er]
+    cm = E_ * t / (1 - nu**2)
+    cb = wall.bending_factor * E_ * t**3 / (12 * (1 - nu**2))
+    cs = KAPPA_S * G * t
+    cd = DRILL * G * t
+    h = (1 - nu) / 2
+    Z = None
+    blocks = [[Z] * 6 for _ in range(6)]
+
+    def add(i, j, A):
+        blocks[i][j] = A if blocks[i][j] is None else blocks[i][j] + A
+
+    for c, (a, b) in ((cm, (0, 1)), (cb, (3, 4))):  # membrane on (u1, u2), bending on (ψ1, ψ2)
+        add(a, a, c * (D[0][0] + h * D[1][1]))
+        add(a, b, c * (nu * D[1][0] + h * D[0][1]))
+        add(b, a, c * (nu * D[0][1] + h * D[1][0]))
+        add(b, b, c * (D[1][1] + h * D[0][0]))
+    # transverse shear (reduced): γ = ∇w + ψ
+    add(2, 2, cs * (Dr[0][0] + Dr[1][1]))
+    add(2, 3, cs * Fr[0])
+    add(2, 4, cs * Fr[1])
+    add(3, 2, cs * Er[0])
+    add(4, 2, cs * Er[1])
+    add(3, 3, cs * M0r)
+    add(4, 4, cs * M0r)
+    # drilling: (r3 − ½(u2,1 − u1,2))²
+    add(5, 5, cd * M0)
+    add(5, 1, -0.5 * cd * E[0])
+    add(5, 0, 0.5 * cd * E[1])
+    add(1, 5, -0.5 * cd * F[0])
+    add(0, 5, 0.5 * cd * F[1])
+    add(1, 1, 0.25 * cd * D[0][0])
+    add(0, 0, 0.25 * cd * D[1][1])
+    add(1, 0, -0.25 * cd * D[1][0])
+    add(0, 1, -0.25 * cd * D[0][1])
+    K = sp.bmat(blocks, format="csr")
+    mt, mr = rho * t, rho * t**3 / 12
+    M = sp.block_diag([mt * M0, mt * M0, mt * M0, mr * M0, mr * M0, mr * M0], format="csr")
+    return K, M
+
+
+def _transformation(axes, global_nodes, n_nodes):
+    """Sparse T with local fields (field-major, 6 × n_s) = T · global DOFs (node-major)."""
+    t1, t2, n = axes
+    rows_local = [t1, t2, n, t2, -t1, n]  # u1 u2 w | ψ1 ψ2 r3
+    offset = [0, 0, 0, 3, 3, 3]
+    ns = global_nodes.size
+    rows, cols, vals = [], [], []
+    for f in range(6):
+        for c in range(3):
+            if rows_local[f][c] != 0:
+                rows.append(f * ns + np.arange(ns))
+                cols.append(6 * global_nodes + offset[f] + c)
+                vals.append(np.full(ns, rows_local[f][c]))
+    return sp.csr_matrix(
+        (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(6 * ns, 6 * n_nodes)
+    )
+
+
+def _divisions(length, h):
+    return max(1, int(np.ceil(length / h - 1e-9)))
+
+
+def _panels(carbody: ShellCarbody, h: float):
+    """Panel meshes in their own coordinates and the maps to 3-D."""
+    L = carbody.length
+    nx = _divisions(L, h)
+    xs = np.linspace(0.0, L, nx + 1)
+    out = []
+    for a, b in carbody.section.edges:
+        width = float(np.linalg.norm(b - a))
+        d = (b - a) / width
+        t1 = np.array([1.0, 0.0, 0.0])
+        t2 = np.array([0.0, d[0], d[1]])
+        n = np.cross(t1, t2)
+        ss = np.linspace(0.0, width, _divisions(width, h) + 1)
+        mesh = MeshQuad.init_tensor(xs, ss)
+        origin = np.array([0.0, a[0], a[1]])
+        out.append({"mesh": mesh, "axes": (t1, t2, n), "origin": origin, "width": width})
+    if carbody.end_walls:
+        (y0, z0), (y1, _), (_, z2), _ = carbody.section.vertices
+        ys = np.linspace(y0, y1, _divisions(y1 - y0, h) + 1) - y0
+        zs = np.linspace(z0, z2, _divisions(z2 - z0, h) + 1) - z0
+        for x in (0.0, L):
+            mesh = MeshQuad.init_tensor(ys, zs)
+            axes = (np.array([0.0, 1.0, 0.0]), np.array([0.0, 0.0, 1.0]), np.array([1.0, 0.0, 0.0]))
+            out.append({"mesh": mesh, "axes": axes, "origin": np.array([x, y0, z0]), "width": y1 - y0})
+    return out
+
+
+def assemble_shell(carbody: ShellCarbody, mesh_size: float) -> ShellModel:
+    """Assemble K and M of the shell carbody with panels of about ``mesh_size`` [m] elements."""
+    h = _check_positive("mesh_size", mesh_size, "m")
+    panels = _panels(carbody, h)
+    wall = carbody.wall
+    rho = wall.density
+    if carbody.mass is not None:
+        rho = carbody.mass / (wall.thickness * carbody.wall_area())
+    # global nodes: panel DOF locations in 3-D, merged by rounded coordinates
+    coords = []
+    for p in panels:
+        p["full"] = Basis(p["mesh"], ElementQuad2(), intorder=FULL)
+        p["reduced"] = Basis(p["mesh"], ElementQuad2(), intorder=REDUCED)
+        p["basis"] = p["full"]
+        loc = p["full"].doflocs  # (2, n_s): local (a, b) coordinates
+        t1, t2, _ = p["axes"]
+        xyz = p["origin"][None, :] + loc[0][:, None] * t1[None, :] + loc[1][:, None] * t2[None, :]
+        p["xyz"] = xyz
+        coords.append(xyz)
+    allc = np.vstack(coords)
+    key = np.round(allc / (1e-6 * max(1.0, carbody.length)))
+    _, first, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
+    nodes = allc[first]
+    n_nodes = nodes.shape[0]
+    K = sp.csr_matrix((6 * n_nodes, 6 * n_nodes))
+    M = sp.csr_matrix((6 * n_nodes, 6 * n_nodes))
+    start = 0
+    for p in panels:
+        ns = p["xyz"].shape[0]
+        p["global_nodes"] = inverse.ravel()[start : start + ns]
+        start += ns
+        Kl, Ml = _panel_matrices(p["full"], p["reduced"], wall, rho)
+        T = _transformation(p["axes"], p["global_nodes"], n_nodes)
+        K = K + T.T @ Kl @ T
+        M = M + T.T @ Ml @ T
+    floor_nodes = np.unique(panels[0]["global_nodes"])
+    if carbody.lumped:
+        M = M.tolil()
+        on_line = floor_nodes[np.abs(nodes[floor_nodes, 1]) < 1e-9]
+        for x, m in carbody.lumped:
+            dist = np.abs(nodes[on_line, 0] - x)
+            near = on_line[dist <= dist.min() + 1e-9]
+            for nd in near:
+                for c in range(3):
+                    M[6 * nd + c, 6 * nd + c] += m / near.size
+        M = M.tocsr()
+    K = ((K + K.T) * 0.5).tocsr()
+    M = ((M + M.T) * 0.5).tocsr()
+    return ShellModel(K, M, nodes, floor_nodes, carbody, h, float(rho), panels)

@@ -1,0 +1,122 @@
+"""Sparse factorisations for the shift-invert eigen-solution of large carbody models.
+
+The shifted matrix K − σM (σ < 0) of a free–free structure is symmetric positive definite.
+Measured on this project's 85k-DOF shell carbody (2 cores): SciPy's SuperLU (COLAMD) needs about
+50 s for the factorisation and the Lanczos solves, the symmetric MMD ordering longer still;
+Intel MKL PARDISO (through ``pypardiso``, installed with the package where MKL wheels exist)
+with METIS ordering and no iterative refinement does it in a few seconds. PARDISO is called
+directly for the solve phase, with index arrays prepared once (``pypardiso.spsolve`` would
+hash the matrix and convert its indices on every solve). Where PARDISO is missing, SuperLU is
+the fallback, and the choice is reported.
+"""
+
+from __future__ import annotations
+
+import ctypes
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+
+class SuperLUFactor:
+    """``scipy.sparse.linalg.splu`` of a square sparse matrix."""
+
+    name = "superlu"
+
+    def __init__(self, A):
+        self._lu = spla.splu(sp.csc_matrix(A))
+
+    def solve(self, b):
+        return self._lu.solve(np.asarray(b, dtype=float))
+
+
+class PardisoFactor:
+    """MKL PARDISO Cholesky-type factorisation of a symmetric positive definite sparse matrix.
+
+    Parameters
+    ----------
+    A : sparse matrix
+        Symmetric positive definite (only its upper triangle is used).
+    """
+
+    name = "pardiso"
+
+    def __init__(self, A):
+        from pypardiso import PyPardisoSolver
+
+        self._ps = PyPardisoSolver(mtype=2)  # real symmetric positive definite
+        up = sp.triu(sp.csr_matrix(A), format="csr")
+        up.sort_indices()
+        self.n = up.shape[0]
+        self._data = np.ascontiguousarray(up.data, dtype=np.float64)
+        self._ia = (up.indptr + 1).astype(np.int32)
+        self._ja = (up.indices + 1).astype(np.int32)
+        iparm = self._ps.iparm
+        iparm[:] = 0
+        iparm[0] = 1  # iparm supplied
+        iparm[1] = 2  # METIS nested-dissection ordering
+        iparm[7] = 0  # no iterative refinement steps
+        iparm[9] = 8  # pivot perturbation 1e-8
+        iparm[34] = 0  # one-based indices
+        self._call(12, np.zeros((self.n, 1)))
+
+    def _call(self, phase, b):
+        b = np.asfortranarray(b, dtype=np.float64)
+        x = np.zeros_like(b)
+        err = ctypes.c_int32(0)
+        i32 = ctypes.POINTER(ctypes.c_int32)
+        f64 = ctypes.POINTER(ctypes.c_double)
+        ps = self._ps
+        ps._mkl_pardiso(
+            ps.pt.ctypes.data_as(ctypes.POINTER(ps._pt_type[0])),
+            ctypes.byref(ctypes.c_int32(1)),
+            ctypes.byref(ctypes.c_int32(1)),
+            ctypes.byref(ctypes.c_int32(2)),
+            ctypes.byref(ctypes.c_int32(phase)),
+            ctypes.byref(ctypes.c_int32(self.n)),
+            self._data.ctypes.data_as(f64),
+            self._ia.ctypes.data_as(i32),
+            self._ja.ctypes.data_as(i32),
+            ps.perm.ctypes.data_as(i32),
+            ctypes.byref(ctypes.c_int32(b.shape[1])),
+            ps.iparm.ctypes.data_as(i32),
+            ctypes.byref(ctypes.c_int32(0)),
+            b.ctypes.data_as(f64),
+            x.ctypes.data_as(f64),
+            ctypes.byref(err),
+        )
+        if err.value != 0:
+            raise RuntimeError(f"PARDISO failed in phase {phase} with error {err.value}")
+        return x
+
+    def solve(self, b):
+        b = np.asarray(b, dtype=float)
+        x = self._call(33, b.reshape(self.n, -1))
+        return x.reshape(b.shape)
+
+    def __del__(self):
+        try:
+            self._call(-1, np.zeros((self.n, 1)))  # release the factor's memory
+        except Exception:
+            pass
+
+
+def pardiso_available() -> bool:
+    try:
+        from pypardiso import PyPardisoSolver
+
+        PyPardisoSolver()
+        return True
+    except Exception:
+        return False
+
+
+def factorize(A, method: str = "auto"):
+    """Factor a symmetric positive definite sparse matrix: ``"pardiso"``, ``"superlu"`` or
+    ``"auto"`` (PARDISO where available). Returns an object with ``solve(b)`` and ``name``."""
+    if method not in ("auto", "pardiso", "superlu"):
+        raise ValueError(f"solver must be 'auto', 'pardiso' or 'superlu', got {method!r}")
+    if method == "superlu" or (method == "auto" and not pardiso_available()):
+        return SuperLUFactor(A)
+    return PardisoFactor(A)
