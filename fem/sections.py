@@ -73,17 +73,17 @@ class Section:
         zc = float((p[:, 1] * ds).sum() * t / A)
         z = p[:, 1] - zc
         # I of each straight wall piece about the centroid, exact for thin walls
-        I = 0.0
+        inertia = 0.0
         for a, b in self.edges:
             za, zb = a[1] - zc, b[1] - zc
             L = np.linalg.norm(b - a)
-            I += t * L * (za**2 + za * zb + zb**2) / 3
+            inertia += t * L * (za**2 + za * zb + zb**2) / 3
         # shear flow under unit vertical shear: q_open = −(1/I) ∫ t z ds, closed by q0 (no twist)
-        q_open = -np.cumsum(t * z * ds) / I
+        q_open = -np.cumsum(t * z * ds) / inertia
         q0 = -np.sum(q_open * ds / t) / np.sum(ds / t)
         q = q_open + q0
         As = 1.0 / np.sum(q**2 / t * ds)
-        return {"area_m2": A, "centroid_z_m": zc, "second_moment_m4": I, "shear_area_m2": As}
+        return {"area_m2": A, "centroid_z_m": zc, "second_moment_m4": inertia, "shear_area_m2": As}
 
 
 def box_section(width, height, thickness) -> Section:
