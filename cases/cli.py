@@ -3,8 +3,9 @@
 Sub-commands::
 
     carbody paper  [--case NAME|FILE] [--out DIR]
-    carbody refine [VEHICLE] [--model eb] [--levels N] [--start N] [--out DIR]
-    carbody modes  VEHICLE [--model eb|analytical] [--n-modes N] [--elements N] [--out DIR]
+    carbody refine [VEHICLE] [--model eb|timoshenko|shell] [--levels N] [--start N] [--mesh-size H] [--out DIR]
+    carbody modes  VEHICLE [--model eb|timoshenko|shell|analytical] [--n-modes N] [--elements N] [--mesh-size H] [--out DIR]
+    carbody compare VEHICLE [--mesh-size H] [--elements N] [--out DIR]
     carbody ride   VEHICLE [--speeds 160:360:20] [--track fra5] [--duration 60] [--seed 1] [--out DIR]
     carbody sweep  STUDY [--executor serial|local|dask] [--scheduler ADDRESS] [--workers N] [--out DIR]
     carbody design VEHICLE [--equipment NAME] [--method closed-form|hinf|vehicle] [--speed KMH]
@@ -36,77 +37,65 @@ def _cmd_paper(args) -> int:
     return 0
 
 
-def _beam_from_case(case):
-    from fem import Beam
-
-    from .vehicle_file import load_vehicle
-
-    c = load_vehicle(case)
-    cb = c.raw["carbody"]
-    L, m, EI = cb["length_m"], cb["mass_kg"], cb["bending_stiffness_n_m2"]
-    return c, Beam.uniform(L, EI, m / L)
-
-
 def _cmd_refine(args) -> int:
-    from fem import assemble_beam
-    from reduction import euler_bernoulli_modes, refinement_study
+    from .refine_cmd import refine
 
-    from .plots import refinement
-
-    if args.model != "eb":
-        raise ValueError(f"--model {args.model!r}: only 'eb' (Euler–Bernoulli) is available")
-    if args.levels < 2:
-        raise ValueError(f"--levels must be at least 2 to fit a rate, got {args.levels}")
-    if args.start < 1:
-        raise ValueError(f"--start must be a positive element count, got {args.start}")
-    case, beam = _beam_from_case(args.vehicle)
-    seg = beam.segments[0]
-    ref = euler_bernoulli_modes(beam.length, seg.bending_stiffness, seg.mass_per_length, 3)
-    levels = [args.start * 2**k for k in range(args.levels)]
-    study = refinement_study(lambda n: assemble_beam(beam, n), levels, ref.f_hz)
-    out = Path(args.out)
-    rows = study.to_rows()
-    write_csv(out / "refine.csv", rows)
-    atomic_write(out / "refine.png", lambda p: refinement(study, p))
-    result = {
-        "case": case.name,
-        "model": "euler-bernoulli Hermite",
-        "reference_hz": ref.f_hz.tolist(),
-        "fitted_rate": study.rate.tolist(),
-        "levels": rows,
-    }
-    write_json(out / "refine.json", result)
-    print(f"{'n_el':>5} {'h [m]':>8} " + " ".join(f"{'err f' + str(k + 1):>10}" for k in range(3)))
-    for i, n in enumerate(study.levels):
-        errs = " ".join(f"{e:>10.2e}" for e in study.rel_error[i])
-        print(f"{n:>5} {study.h[i]:>8.4f} {errs}")
-    print("fitted rates: " + ", ".join(f"{r:.2f}" for r in study.rate) + " (Hermite theory: 4)")
-    print(f"wrote {out}/refine.csv, refine.png, refine.json")
+    result = refine(args.vehicle, args.model, args.levels, args.start, args.mesh_size, Path(args.out))
+    for line in result["table"]:
+        print(line)
+    print(result["summary"])
+    print(f"wrote {args.out}/refine.csv, refine.png, refine.json")
     return 0
 
 
 def _cmd_modes(args) -> int:
-    from fem import assemble_beam
-    from reduction import beam_modal_basis, euler_bernoulli_modes, export_vtu, save_modal_basis
+    from .carbody_models import carbody_modes
+    from .vehicle_file import load_vehicle
 
-    case, beam = _beam_from_case(args.vehicle)
-    v = case.vehicle
-    points = dict(v.carbody.modes.points)
-    seg = beam.segments[0]
-    if args.model == "eb":
-        model = assemble_beam(beam, args.elements)
-        basis = beam_modal_basis(model, args.n_modes, points=points)
-    elif args.model == "analytical":
-        basis = euler_bernoulli_modes(
-            beam.length, seg.bending_stiffness, seg.mass_per_length, args.n_modes, points=points
-        )
-    else:
-        raise ValueError(f"--model {args.model!r}: choose 'eb' or 'analytical'")
+    case = load_vehicle(args.vehicle)
+    basis, info = carbody_modes(
+        case, args.model, n_modes=args.n_modes, n_elements=args.elements, mesh_size=args.mesh_size
+    )
     out = Path(args.out)
+    from reduction import export_vtu, save_modal_basis
+    from reduction.io import export_uff
+
     save_modal_basis(basis, out / "modes.npz")
-    export_vtu(basis, out / "modes.vtu")
-    print(basis.describe())
-    print(f"wrote {out}/modes.npz and modes.vtu")
+    export_uff(basis, out / "modes.uff")
+    if "shell_model" in info:
+        import meshio
+
+        from fem.shell import shell_mesh
+
+        ident, sm = info["identification"], info["shell_modes"]
+        names = [f"mode_{k + 1}_{ident.labels[k]}_{ident.f_hz[k]:.3f}Hz" for k in range(ident.f_hz.size)]
+        mesh = shell_mesh(info["shell_model"], sm.elastic_vectors, names)
+        atomic_write(out / "modes.vtu", lambda p: meshio.write(p, mesh, file_format="vtu"))
+        print(f"{'mode':>4} {'f [Hz]':>9} {'label':<13} {'beam':>5} {'KE_z':>5} {'MAC_w1':>6} {'score':>6}")
+        for k in range(ident.f_hz.size):
+            print(
+                f"{k + 1:>4} {ident.f_hz[k]:>9.4f} {ident.labels[k]:<13} {ident.beam_fraction[k]:>5.2f} "
+                f"{ident.ke[k, 2]:>5.2f} {ident.mac_vertical[k, 0]:>6.2f} {ident.score_vert1[k]:>6.3f}"
+            )
+        print(ident.verdict())
+    else:
+        export_vtu(basis, out / "modes.vtu")
+        print(basis.describe())
+    print(f"{args.model}: {info['dofs']} DOFs, {info['seconds']:.2f} s")
+    print(f"wrote {out}/modes.npz, modes.vtu, modes.uff")
+    return 0
+
+
+def _cmd_compare(args) -> int:
+    from .compare import compare
+
+    result = compare(args.vehicle, Path(args.out), mesh_size=args.mesh_size, n_elements=args.elements)
+    for name, m in result["models"].items():
+        f = m["vert_bend_1_hz"]
+        print(
+            f"{name:<16} VERT-BEND-1 {'refused' if f is None else f'{f:8.4f} Hz'}  {m['dofs']:>7} DOFs  {m['seconds']:.2f} s"
+        )
+    print(f"wrote {args.out}/compare.json, compare.md, compare_frf.png, compare_mac.png")
     return 0
 
 
@@ -251,9 +240,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     pr = sub.add_parser("refine", help="mesh refinement study of the FE carbody beam")
     pr.add_argument("vehicle", nargs="?", default="paper_set_a", help="vehicle file or case name")
-    pr.add_argument("--model", default="eb", help="carbody model: eb (Euler–Bernoulli)")
+    pr.add_argument("--model", default="eb", help="eb, timoshenko or shell")
     pr.add_argument("--levels", type=int, default=4, help="number of refinement levels")
-    pr.add_argument("--start", type=int, default=8, help="elements at the coarsest level")
+    pr.add_argument("--start", type=int, default=8, help="beam elements at the coarsest level")
+    pr.add_argument(
+        "--mesh-size", type=float, default=2.5, help="shell element size at the coarsest level [m]"
+    )
     pr.add_argument("--out", default="out/refine", help="output folder")
     pr.set_defaults(func=_cmd_refine)
 
@@ -290,11 +282,19 @@ def build_parser() -> argparse.ArgumentParser:
 
     pm = sub.add_parser("modes", help="carbody modes: table, NPZ and VTU files")
     pm.add_argument("vehicle", help="vehicle file or case name")
-    pm.add_argument("--model", default="eb", help="eb (Hermite FE) or analytical")
-    pm.add_argument("--n-modes", type=int, default=4, help="elastic modes to keep")
-    pm.add_argument("--elements", type=int, default=32, help="FE elements (eb)")
+    pm.add_argument("--model", default="eb", help="eb (Hermite FE), timoshenko, shell or analytical")
+    pm.add_argument("--n-modes", type=int, default=4, help="vertical modes to keep")
+    pm.add_argument("--elements", type=int, default=32, help="beam elements (eb, timoshenko)")
+    pm.add_argument("--mesh-size", type=float, default=0.625, help="shell element size [m]")
     pm.add_argument("--out", default="out/modes", help="output folder")
     pm.set_defaults(func=_cmd_modes)
+
+    pc = sub.add_parser("compare", help="Euler–Bernoulli vs Timoshenko vs shell carbody")
+    pc.add_argument("vehicle", help="vehicle file or case name (with a [carbody.section] table)")
+    pc.add_argument("--mesh-size", type=float, default=0.625, help="shell element size [m]")
+    pc.add_argument("--elements", type=int, default=32, help="beam elements")
+    pc.add_argument("--out", default="out/compare", help="output folder")
+    pc.set_defaults(func=_cmd_compare)
     return p
 
 

@@ -280,3 +280,53 @@ def study(rows, x_axis, column, path, spec):
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
     _save(fig, path)
+
+
+def convergence(h, errors, path, title):
+    """Log–log relative error against element size, one line per quantity."""
+    import numpy as np
+
+    fig, ax = plt.subplots(figsize=(6, 4.2))
+    for label, err in errors.items():
+        err = np.asarray(err, float)
+        ok = err > 0
+        ax.loglog(np.asarray(h)[ok], err[ok], "o-", label=label)
+    ax.set_xlabel("element size h [m]")
+    ax.set_ylabel("relative error")
+    ax.set_title(title, fontsize=10)
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    _save(fig, path)
+
+
+def compare_frf(frfs, path, speed_kmh):
+    """Carbody-centre FRF with each carbody model's modes: in phase and at a speed."""
+    fig, axs = plt.subplots(1, 2, figsize=(11, 4))
+    for name, (inphase, lagged) in frfs.items():
+        axs[0].plot(inphase.f_hz, inphase.magnitude("carbody_centre"), label=name)
+        axs[1].plot(lagged.f_hz, lagged.magnitude("carbody_centre"), label=name)
+    axs[0].set_title("in-phase input", fontsize=9)
+    axs[1].set_title(f"time-lagged input, {speed_kmh:g} km/h", fontsize=9)
+    for ax in axs:
+        ax.set_xlim(0, 20)
+        ax.set_xlabel("frequency [Hz]")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    axs[0].set_ylabel("carbody-centre acceleration [(m/s²)/m]")
+    _save(fig, path)
+
+
+def compare_mac(tables, bases, path):
+    """MAC matrices between the models' vertical modes."""
+    import numpy as np
+
+    n = max(1, len(tables))
+    fig, axs = plt.subplots(1, n, figsize=(4 * n, 3.6), squeeze=False)
+    for ax, (pair, table) in zip(axs[0], tables.items(), strict=False):
+        a, b = pair.split("__")
+        im = ax.imshow(np.asarray(table), vmin=0, vmax=1, cmap="viridis")
+        ax.set_xticks(range(len(bases[b].labels)), bases[b].labels, rotation=45, fontsize=7)
+        ax.set_yticks(range(len(bases[a].labels)), bases[a].labels, fontsize=7)
+        ax.set_title(f"{a} vs {b}", fontsize=9)
+        fig.colorbar(im, ax=ax, fraction=0.046)
+    _save(fig, path)

@@ -343,3 +343,105 @@ def assemble_shell(carbody: ShellCarbody, mesh_size: float) -> ShellModel:
     K = ((K + K.T) * 0.5).tocsr()
     M = ((M + M.T) * 0.5).tocsr()
     return ShellModel(K, M, nodes, floor_nodes, carbody, h, float(rho), panels)
+
+
+def shell_mesh(model: ShellModel, vectors=None, names=None):
+    """A ``meshio.Mesh`` of the shell's panels (quads through the Q9 corner nodes), with one
+    point-data vector field (Ux, Uy, Uz) per column of ``vectors`` (n_dofs, n) if given."""
+    import meshio
+
+    quads = []
+    for p in model.panels:
+        corner = p["basis"].nodal_dofs[0][p["mesh"].t]  # local scalar DOFs at the 4 corners
+        quads.append(p["global_nodes"][corner].T)
+    point_data = {}
+    if vectors is not None:
+        V = np.asarray(vectors)
+        names = names or [f"mode_{k + 1}" for k in range(V.shape[1])]
+        for k, name in enumerate(names):
+            point_data[name] = V[:, k].reshape(-1, 6)[:, :3].copy()
+    return meshio.Mesh(model.nodes, [("quad", np.vstack(quads))], point_data=point_data)
+
+
+def assemble_plate(a, b, mesh_size, wall: Wall, density: float):
+    """A flat rectangular plate [0, a] × [0, b] in the x–y plane with the shell element, for
+    verification. Returns (K, M, nodes, boundary nodes) on 6 DOFs per node."""
+    _check_positive("plate a", a, "m")
+    _check_positive("plate b", b, "m")
+    mesh = MeshQuad.init_tensor(
+        np.linspace(0, a, _divisions(a, mesh_size) + 1), np.linspace(0, b, _divisions(b, mesh_size) + 1)
+    )
+    full = Basis(mesh, ElementQuad2(), intorder=FULL)
+    reduced = Basis(mesh, ElementQuad2(), intorder=REDUCED)
+    Kl, Ml = _panel_matrices(full, reduced, wall, density)
+    n = full.N
+    axes = (np.array([1.0, 0, 0]), np.array([0, 1.0, 0]), np.array([0, 0, 1.0]))
+    T = _transformation(axes, np.arange(n), n)
+    K, M = (T.T @ Kl @ T).tocsr(), (T.T @ Ml @ T).tocsr()
+    xy = full.doflocs
+    nodes = np.column_stack([xy[0], xy[1], np.zeros(n)])
+    edge = np.flatnonzero(
+        (np.abs(xy[0]) < 1e-9)
+        | (np.abs(xy[0] - a) < 1e-9)
+        | (np.abs(xy[1]) < 1e-9)
+        | (np.abs(xy[1] - b) < 1e-9)
+    )
+    return K, M, nodes, edge
+
+
+def panel_matrices_generic(mesh, wall: Wall, density: float):
+    """Reference assembly of one panel through scikit-fem's generic vector path: one
+    ``ElementVector(ElementQuad2(), 6)`` form for membrane, bending and drilling (3×3 points) and
+    one for transverse shear (2×2). Same physics as the fast path; used to check it and to
+    measure what the fast path saves. Returns (K, M) in the fast path's field-major order."""
+    from skfem import ElementVector
+
+    E_, nu, t = wall.youngs_modulus, wall.poisson_ratio, wall.thickness
+    G = wall.shear_modulus
+    cm, cb = E_ * t / (1 - nu**2), wall.bending_factor * E_ * t**3 / (12 * (1 - nu**2))
+    cs, cd = KAPPA_S * G * t, DRILL * G * t
+    h = (1 - nu) / 2
+    el = ElementVector(ElementQuad2(), 6)
+    full = Basis(mesh, el, intorder=FULL)
+    reduced = Basis(mesh, el, intorder=REDUCED)
+
+    def plane(c, g1, g2, q1, q2):  # plane-stress energy of the 2-vector with gradients g, test q
+        return c * (
+            g1[0] * q1[0]
+            + nu * g2[1] * q1[0]
+            + nu * g1[0] * q2[1]
+            + g2[1] * q2[1]
+            + h * (g1[1] + g2[0]) * (q1[1] + q2[0])
+        )
+
+    @BilinearForm
+    def k_full(u, v, w):
+        gu, gv = u.grad, v.grad
+        mem = plane(cm, gu[0], gu[1], gv[0], gv[1])
+        bend = plane(cb, gu[3], gu[4], gv[3], gv[4])
+        du = u[5] - 0.5 * (gu[1][0] - gu[0][1])
+        dv = v[5] - 0.5 * (gv[1][0] - gv[0][1])
+        return mem + bend + cd * du * dv
+
+    @BilinearForm
+    def k_shear(u, v, w):
+        gu, gv = u.grad, v.grad
+        return cs * (
+            (gu[2][0] + u[3]) * (gv[2][0] + v[3])
+            + (gu[2][1] + u[4]) * (gv[2][1] + v[4])
+        )
+
+    mt, mr = density * t, density * t**3 / 12
+
+    @BilinearForm
+    def mass(u, v, w):
+        tr = u[0] * v[0] + u[1] * v[1] + u[2] * v[2]
+        rot = u[3] * v[3] + u[4] * v[4] + u[5] * v[5]
+        return mt * tr + mr * rot
+
+    K = asm(k_full, full) + asm(k_shear, reduced)
+    M = asm(mass, full)
+    # ElementVector interleaves the components per scalar DOF; reorder to field-major
+    n = full.N // 6
+    order = np.concatenate([np.arange(f, full.N, 6) for f in range(6)])
+    return K[order][:, order].tocsr(), M[order][:, order].tocsr(), n

@@ -121,3 +121,57 @@ def export_vtu(basis: ModalBasis, path) -> Path:
         point_data[f"mode_{k + 1}_{basis.labels[k]}_{basis.f_hz[k]:.3f}Hz"] = vec
     mesh = meshio.Mesh(pts, cells, point_data=point_data)
     return atomic_write(Path(path), lambda tmp: meshio.write(tmp, mesh, file_format="vtu"))
+
+
+def export_uff(basis: ModalBasis, path) -> Path:
+    """Write the mode shapes as UFF: dataset 15 (stations as nodes (ξ, 0, 0) [m]) and one
+    dataset 55 per mode (real normal mode, z displacement), through pyuff."""
+    import pyuff
+
+    path = Path(path)
+
+    def write(tmp):
+        Path(tmp).unlink(missing_ok=True)
+        uff = pyuff.UFF(tmp)
+        nodes = np.arange(1, basis.xi.size + 1)
+        uff.write_sets(
+            {
+                "type": 15,
+                "node_nums": nodes,
+                "def_cs": np.zeros_like(nodes),
+                "disp_cs": np.zeros_like(nodes),
+                "color": np.ones_like(nodes),
+                "x": basis.xi,
+                "y": np.zeros_like(basis.xi),
+                "z": np.zeros_like(basis.xi),
+            },
+            mode="add",
+        )
+        for k in range(basis.n_modes):
+            dset = pyuff.prepare_55(
+                model_type=1,
+                id1=f"mode {k + 1} {basis.labels[k]}",
+                analysis_type=2,
+                data_ch=2,
+                spec_data_type=8,
+                load_case=1,
+                mode_n=k + 1,
+                freq=float(basis.f_hz[k]),
+                modal_m=float(basis.modal_mass[k]),
+                modal_damp_vis=float(basis.damping_ratio[k]),
+                modal_damp_his=0.0,
+                id2=basis.source.get("model", ""),
+                id3="NONE",
+                id4="NONE",
+                id5="NONE",
+                node_nums=nodes,
+                r1=np.zeros_like(basis.xi),
+                r2=np.zeros_like(basis.xi),
+                r3=basis.shapes[:, k],
+                return_full_dict=True,
+            )
+            for key in ("r4", "r5", "r6"):  # 3 values per node: translations only
+                dset.pop(key, None)
+            uff.write_sets(dset, mode="add")
+
+    return atomic_write(path, write)

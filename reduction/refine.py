@@ -95,3 +95,31 @@ def refinement_study(build, levels, reference_hz, *, expected_rigid=2, floor=1e-
     f, h = np.array(f), np.array(h)
     rate = np.array([fitted_rate(h, (f[:, k] - ref[k]) / ref[k], floor) for k in range(ref.size)])
     return RefinementStudy(levels, h, np.array(nd), f, ref, rate, floor)
+
+
+def richardson(h, f) -> dict:
+    """Richardson extrapolation from the three finest levels of a refinement sequence.
+
+    Parameters
+    ----------
+    h : array_like
+        Mesh sizes, coarse to fine, with a constant ratio.
+    f : array_like
+        The quantity at each level (e.g. a frequency [Hz]).
+
+    Returns
+    -------
+    dict
+        ``observed_rate`` p = ln((f₁−f₂)/(f₂−f₃))/ln r, ``extrapolated`` f₃ + (f₃−f₂)/(r^p − 1) and
+        ``rel_error`` of every level against it (NaN where the differences do not shrink).
+    """
+    h, f = np.asarray(h, float), np.asarray(f, float)
+    if h.size < 3:
+        raise ValueError("Richardson extrapolation needs at least three levels")
+    r = h[-2] / h[-1]
+    d1, d2 = f[-3] - f[-2], f[-2] - f[-1]
+    if d1 == 0 or d2 == 0 or d1 / d2 <= 1:
+        return {"observed_rate": float("nan"), "extrapolated": float(f[-1]), "rel_error": (f - f[-1]) / f[-1]}
+    p = np.log(d1 / d2) / np.log(r)
+    ext = f[-1] + (f[-1] - f[-2]) / (r**p - 1)
+    return {"observed_rate": float(p), "extrapolated": float(ext), "rel_error": (f - ext) / ext}

@@ -1,0 +1,119 @@
+"""The carbody of a vehicle file as Euler–Bernoulli, Timoshenko or shell model, and its modes.
+
+All three share the file's bending stiffness EI and mass: the section gives the shape of the
+tube, and its equivalent wall modulus is E = EI / I_section, so the Timoshenko shear stiffness
+κGA = G·A_s (G = E/2(1+ν), A_s the thin-wall shear area) and the shell walls follow from the
+same data. The differences between the models are then shear deformation (Timoshenko) and
+cross-section distortion (shell).
+"""
+
+from __future__ import annotations
+
+import time
+
+from fem import Beam, assemble_beam, assemble_timoshenko, timoshenko_uniform
+from fem.sections import box_section, car_section
+from fem.shell import ShellCarbody, Wall, assemble_shell
+from reduction import ModalBasis, beam_modal_basis, euler_bernoulli_modes
+from reduction.shell_modes import shell_modal_basis, solve_shell
+
+from .vehicle_file import VehicleCase
+
+MODELS = ("analytical", "eb", "timoshenko", "shell")
+
+
+def section_of(case: VehicleCase):
+    """(Section, table) from the file's ``[carbody.section]``."""
+    cb = case.raw["carbody"]
+    if "section" not in cb:
+        raise ValueError(f"{case.path}: the Timoshenko and shell models need a [carbody.section] table")
+    s = cb["section"]
+    try:
+        t = float(s["wall_thickness_m"])
+        if s.get("shape", "box") == "box":
+            sec = box_section(float(s["width_m"]), float(s["height_m"]), t)
+        elif s["shape"] == "car":
+            sec = car_section(
+                float(s["width_m"]),
+                float(s["height_m"]),
+                float(s["side_height_m"]),
+                float(s["roof_width_m"]),
+                t,
+            )
+        else:
+            raise ValueError(f"carbody.section.shape = {s['shape']!r}; expected 'box' or 'car'")
+    except KeyError as exc:
+        raise ValueError(f"{case.path}: missing field carbody.section.{exc.args[0]}") from None
+    return sec, s
+
+
+def beam_data(case: VehicleCase) -> dict:
+    cb = case.raw["carbody"]
+    L, m, EI = float(cb["length_m"]), float(cb["mass_kg"]), float(cb["bending_stiffness_n_m2"])
+    return {"length": L, "mass": m, "EI": EI, "zeta": float(cb.get("structural_damping_ratio", 0.02))}
+
+
+def timoshenko_beam(case: VehicleCase) -> Beam:
+    d = beam_data(case)
+    sec, s = section_of(case)
+    p = sec.properties()
+    E = d["EI"] / p["second_moment_m4"]
+    G = E / (2 * (1 + float(s.get("poisson_ratio", 0.3))))
+    rho_a = d["mass"] / d["length"]
+    return timoshenko_uniform(
+        d["length"], d["EI"], G * p["shear_area_m2"], rho_a, rho_a * p["second_moment_m4"] / p["area_m2"]
+    )
+
+
+def shell_carbody(case: VehicleCase) -> ShellCarbody:
+    d = beam_data(case)
+    sec, s = section_of(case)
+    E = d["EI"] / sec.properties()["second_moment_m4"]
+    wall = Wall(
+        sec.thickness, E, float(s.get("poisson_ratio", 0.3)), float(s.get("wall_bending_factor", 1.0))
+    )
+    return ShellCarbody(d["length"], sec, wall, mass=d["mass"], end_walls=bool(s.get("end_walls", False)))
+
+
+def carbody_modes(case: VehicleCase, model: str, *, n_modes=4, n_elements=32, mesh_size=0.625, points=None):
+    """Modes of the case's carbody with ``model``; returns (ModalBasis, info dict).
+
+    ``info`` has ``dofs``, ``seconds`` (model build and modal solution) and, for the shell,
+    ``identification`` (the ``ModeIdentification``) and ``shell_modes``.
+    """
+    if model not in MODELS:
+        raise ValueError(f"--model must be one of {MODELS}, got {model!r}")
+    d = beam_data(case)
+    points = dict(case.vehicle.carbody.modes.points if points is None else points)
+    t0 = time.perf_counter()
+    info = {}
+    if model == "analytical":
+        basis = euler_bernoulli_modes(
+            d["length"], d["EI"], d["mass"] / d["length"], n_modes, points=points, damping_ratio=d["zeta"]
+        )
+        info["dofs"] = 0
+    elif model == "eb":
+        fe = assemble_beam(Beam.uniform(d["length"], d["EI"], d["mass"] / d["length"]), n_elements)
+        basis = beam_modal_basis(fe, n_modes, points=points, damping_ratio=d["zeta"])
+        info["dofs"] = fe.n_dofs
+    elif model == "timoshenko":
+        fe = assemble_timoshenko(timoshenko_beam(case), n_elements)
+        basis = beam_modal_basis(fe, n_modes, points=points, damping_ratio=d["zeta"])
+        info["dofs"] = fe.n_dofs
+    else:
+        fe = assemble_shell(shell_carbody(case), mesh_size)
+        sm = solve_shell(fe, max(20, n_modes))
+        info.update(dofs=fe.n_dofs, identification=sm.identification, shell_modes=sm, shell_model=fe)
+        basis = shell_modal_basis(fe, sm, points=points, damping_ratio=d["zeta"])
+        if basis.n_modes > n_modes:
+            basis = basis.select(list(range(n_modes)))
+    info["seconds"] = time.perf_counter() - t0
+    return basis, info
+
+
+def with_modes(case: VehicleCase, basis: ModalBasis):
+    """The case's vehicle with other carbody modes."""
+    from dataclasses import replace
+
+    v = case.vehicle
+    return replace(v, carbody=replace(v.carbody, modes=basis))

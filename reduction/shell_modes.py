@@ -1,0 +1,100 @@
+"""Modal reduction of a 3-D (shell) carbody to a :class:`ModalBasis` for the vehicle model."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .basis import ModalBasis
+from .identify import ModeIdentification, identify_modes
+from .modes import EigenSolution, solve_free_free
+
+
+@dataclass(frozen=True)
+class ShellModes:
+    """Eigen-solution of a 3-D carbody and its identification."""
+
+    solution: EigenSolution
+    identification: ModeIdentification
+    seconds: float
+
+    @property
+    def elastic_vectors(self) -> np.ndarray:
+        return self.solution.vectors[:, self.solution.n_rigid :]
+
+
+def solve_shell(model, n_elastic=20, *, solver="auto") -> ShellModes:
+    """Lowest ``n_elastic`` elastic modes (exactly 6 rigid ones are required) and their labels."""
+    import time
+
+    t0 = time.perf_counter()
+    sol = solve_free_free(model.stiffness, model.mass, n_elastic, expected_rigid=6, solver=solver)
+    ident = identify_modes(
+        model.nodes,
+        model.mass.diagonal(),
+        sol.vectors[:, sol.n_rigid :],
+        sol.elastic_f_hz,
+        model.carbody.length,
+    )
+    return ShellModes(sol, ident, time.perf_counter() - t0)
+
+
+def shell_modal_basis(
+    model, modes: ShellModes, *, points=None, select=None, damping_ratio=0.02
+) -> ModalBasis:
+    """Vertical floor-centre-line displacements of chosen shell modes as a :class:`ModalBasis`.
+
+    Parameters
+    ----------
+    model : fem.shell.ShellModel
+    modes : ShellModes
+    points : dict of str to float, optional
+        Named positions ξ [m] from the carbody centre (secondary seats, mounts, outputs).
+    select : sequence of int, optional
+        Elastic mode indices to keep (e.g. local floor modes as well); default every mode
+        labelled ``VERT-BEND-n``. Without one, the carbody has no vertical bending mode and
+        this is an error that lists the ranked candidates.
+    """
+    ident = modes.identification
+    L = model.carbody.length
+    if select is None:
+        select = [k for k, lab in enumerate(ident.labels) if lab.startswith("VERT-BEND")]
+        if not select:
+            raise ValueError(
+                f"the shell model (mesh size {model.mesh_size} m) shows no vertical bending mode: {ident.verdict()}"
+            )
+    select = list(select)
+    points = dict(points or {})
+    floor = model.nodes[model.floor_nodes]
+    line_x = np.unique(np.round(floor[np.abs(floor[:, 1]) < 1e-9, 0], 9))
+    xi = np.union1d(line_x - L / 2, np.array(list(points.values()), dtype=float))
+    xi = xi[np.concatenate([[True], np.diff(xi) > 1e-9 * L])]
+    W = model.floor_line(np.clip(xi + L / 2, 0, L)) @ modes.elastic_vectors[:, select]
+    centre = model.floor_line([L / 2]) @ modes.elastic_vectors[:, select]
+    lead = model.floor_line([L]) @ modes.elastic_vectors[:, select]
+    sym = np.sum(W * W[::-1], axis=0) / np.sum(W**2, axis=0)  # stations are symmetric about ξ = 0
+    ref = np.where(sym > 0, centre[0], lead[0])
+    W = W * np.where(ref < 0, -1.0, 1.0)
+    labels = []
+    for k in select:
+        lab = ident.labels[k]
+        labels.append(lab if lab.startswith("VERT-BEND") else f"{lab}-{k + 1}")
+    return ModalBasis(
+        f_hz=ident.f_hz[select],
+        xi=xi,
+        shapes=W,
+        modal_mass=np.ones(len(select)),
+        damping_ratio=damping_ratio,
+        labels=tuple(labels),
+        length=L,
+        points=points,
+        source={
+            "model": "shell",
+            "mesh_size_m": model.mesh_size,
+            "n_dofs": int(model.n_dofs),
+            "modes": [int(k) for k in select],
+            "identification": ident.verdict(),
+            "solve_seconds": modes.seconds,
+        },
+    )
