@@ -10,6 +10,7 @@ from fem import assemble_beam, assemble_timoshenko
 from fem.shell import assemble_shell
 from reduction import euler_bernoulli_modes, refinement_study
 from reduction.analytical import timoshenko_free_free_hz
+from reduction.identify import mac
 from reduction.refine import fitted_rate, richardson
 from reduction.shell_modes import solve_shell
 
@@ -71,11 +72,14 @@ def refine(vehicle, model: str, levels: int, start: int, mesh_size: float, out: 
     elif model == "shell":
         carbody = shell_carbody(case)
         hs = mesh_size / 2.0 ** np.arange(levels)
-        rows, labels_seen = [], {}
+        rows, labels_seen, shapes = [], {}, []
+        x_common = np.linspace(0.0, d["length"], 41)  # floor centre line, every level evaluates exactly
         for h in hs:
             m = assemble_shell(carbody, float(h))
             sm = solve_shell(m, 20)
             ident = sm.identification
+            k1 = ident.vert_bend_1
+            shapes.append(None if k1 is None else (m.floor_line(x_common) @ sm.elastic_vectors[:, k1]))
             row = {
                 "mesh_size_m": float(h),
                 "n_dofs": int(m.n_dofs),
@@ -87,6 +91,11 @@ def refine(vehicle, model: str, levels: int, start: int, mesh_size: float, out: 
                 row[f"{lab.lower().replace('-', '_')}_hz"] = float(ident.f_hz[k[0]]) if k else None
                 labels_seen.setdefault(lab, []).append(row[f"{lab.lower().replace('-', '_')}_hz"])
             rows.append(row)
+        finest = shapes[-1]
+        for row, sh in zip(rows, shapes, strict=True):  # MAC of VERT-BEND-1 against the finest level
+            row["mac_vert_bend_1_vs_finest"] = (
+                None if sh is None or finest is None else float(mac(sh[:, None], finest[:, None])[0, 0])
+            )
         result = {"case": case.name, "model": "shell", "levels": rows, "richardson": {}}
         errors = {}
         for lab, fs in labels_seen.items():

@@ -426,10 +426,7 @@ def panel_matrices_generic(mesh, wall: Wall, density: float):
     @BilinearForm
     def k_shear(u, v, w):
         gu, gv = u.grad, v.grad
-        return cs * (
-            (gu[2][0] + u[3]) * (gv[2][0] + v[3])
-            + (gu[2][1] + u[4]) * (gv[2][1] + v[4])
-        )
+        return cs * ((gu[2][0] + u[3]) * (gv[2][0] + v[3]) + (gu[2][1] + u[4]) * (gv[2][1] + v[4]))
 
     mt, mr = density * t, density * t**3 / 12
 

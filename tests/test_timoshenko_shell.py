@@ -240,3 +240,4 @@ def test_refine_command_for_timoshenko_and_shell(tmp_path):
     rv = s["richardson"]["VERT-BEND-1"]
     assert rv["observed_rate"] > 1.0
     assert rv["extrapolated_hz"] == pytest.approx(s["levels"][-1]["vert_bend_1_hz"], rel=0.01)
+    assert all(lv["mac_vert_bend_1_vs_finest"] > 0.99 for lv in s["levels"])
