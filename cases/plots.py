@@ -51,20 +51,6 @@ def frf_at_speed(frfs, output, path, speed_kmh, filters=None):
     _save(fig, path)
 
 
-def refinement(study, path):
-    """Log–log relative frequency error against element size, with the fitted rates."""
-    fig, ax = plt.subplots(figsize=(6, 4.2))
-    err = abs(study.rel_error)
-    for k in range(err.shape[1]):
-        ax.loglog(study.h, err[:, k], "o-", label=f"elastic mode {k + 1} (rate {study.rate[k]:.2f})")
-    ax.set_xlabel("element size h [m]")
-    ax.set_ylabel("|f − f_exact| / f_exact")
-    ax.set_title("Euler–Bernoulli Hermite beam: free–free frequency convergence", fontsize=10)
-    ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=8)
-    _save(fig, path)
-
-
 def _lam():
     import numpy as np
 

@@ -193,17 +193,9 @@ class BeamModel:
         -------
         scipy.sparse.csr_matrix, shape (len(x), n_dofs)
         """
-        x = np.atleast_1d(np.asarray(x, dtype=float))
-        L = self.beam.length
-        if np.any(~np.isfinite(x)) or np.any(x < -1e-12 * L) or np.any(x > L * (1 + 1e-12)):
-            bad = x[~np.isfinite(x) | (x < 0) | (x > L)]
-            raise ValueError(f"positions {bad.tolist()} m lie outside the beam [0, {L}] m")
         if derivative not in (0, 1):
             raise ValueError(f"derivative must be 0 or 1, got {derivative!r}")
-        nodes = self.nodes
-        e = np.clip(np.searchsorted(nodes, x, side="right") - 1, 0, len(nodes) - 2)
-        h = nodes[e + 1] - nodes[e]
-        s = (x - nodes[e]) / h
+        x, e, h, s = element_coordinates(self.nodes, x, self.beam.length)
         if derivative == 0:
             n = [
                 1 - 3 * s**2 + 2 * s**3,
@@ -221,6 +213,19 @@ class BeamModel:
         cols = [self.w_dofs[e], self.slope_dofs[e], self.w_dofs[e + 1], self.slope_dofs[e + 1]]
         rows = np.tile(np.arange(len(x)), 4)
         return sp.csr_matrix((np.concatenate(n), (rows, np.concatenate(cols))), shape=(len(x), self.n_dofs))
+
+
+def element_coordinates(nodes, x, length):
+    """Positions ``x`` [m] (checked to lie on the beam) with their element index e, element
+    length h [m] and local coordinate s ∈ [0, 1]."""
+    x = np.atleast_1d(np.asarray(x, dtype=float))
+    L = length
+    if np.any(~np.isfinite(x)) or np.any(x < -1e-12 * L) or np.any(x > L * (1 + 1e-12)):
+        bad = x[~np.isfinite(x) | (x < 0) | (x > L)]
+        raise ValueError(f"positions {bad.tolist()} m lie outside the beam [0, {L}] m")
+    e = np.clip(np.searchsorted(nodes, x, side="right") - 1, 0, len(nodes) - 2)
+    h = nodes[e + 1] - nodes[e]
+    return x, e, h, (x - nodes[e]) / h
 
 
 @BilinearForm

@@ -21,7 +21,7 @@ import scipy.sparse as sp
 from skfem import Basis, BilinearForm, ElementLineP2, MeshLine, asm
 from skfem.helpers import d
 
-from .beam import Beam, BeamSegment, _check_positive, _mesh_nodes
+from .beam import Beam, BeamSegment, _check_positive, _mesh_nodes, element_coordinates
 
 
 @dataclass(frozen=True)
@@ -84,14 +84,7 @@ class TimoshenkoModel:
 
     def interpolation(self, x, derivative: int = 0) -> sp.csr_matrix:
         """Sparse operator from the DOF vector to w (or w') at positions ``x`` [m]."""
-        x = np.atleast_1d(np.asarray(x, dtype=float))
-        L = self.beam.length
-        if np.any(~np.isfinite(x)) or np.any(x < -1e-12 * L) or np.any(x > L * (1 + 1e-12)):
-            raise ValueError(f"positions {x[(x < 0) | (x > L)].tolist()} m lie outside the beam [0, {L}] m")
-        nodes = self.nodes
-        e = np.clip(np.searchsorted(nodes, x, side="right") - 1, 0, len(nodes) - 2)
-        h = nodes[e + 1] - nodes[e]
-        s = (x - nodes[e]) / h
+        x, e, h, s = element_coordinates(self.nodes, x, self.beam.length)
         if derivative == 0:
             n = [(1 - s) * (1 - 2 * s), s * (2 * s - 1), 4 * s * (1 - s)]
         elif derivative == 1:

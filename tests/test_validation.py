@@ -117,7 +117,7 @@ def test_every_number_in_shipped_cases_carries_a_provenance_tag(name):
     numeric = re.compile(r"^\s*\w+\s*=\s*[-+]?(\d|\")")
     checked = 0
     for line in text.splitlines():
-        if numeric.match(line) and not re.match(r"^\s*(name|description|type|source)\s*=", line):
+        if numeric.match(line) and not re.match(r"^\s*(name|description|type|source|shape)\s*=", line):
             assert re.search(r"#\s*\[(S|T|F|A|D)\]", line), f"no provenance tag: {line!r}"
             checked += 1
     assert checked >= 20
