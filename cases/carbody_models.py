@@ -75,11 +75,15 @@ def shell_carbody(case: VehicleCase) -> ShellCarbody:
     return ShellCarbody(d["length"], sec, wall, mass=d["mass"], end_walls=bool(s.get("end_walls", False)))
 
 
-def carbody_modes(case: VehicleCase, model: str, *, n_modes=4, n_elements=32, mesh_size=0.625, points=None):
+def carbody_modes(
+    case: VehicleCase, model: str, *, n_modes=4, n_elements=32, mesh_size=0.625, points=None, mesh_file=None
+):
     """Modes of the case's carbody with ``model``; returns (ModalBasis, info dict).
 
     ``info`` has ``dofs``, ``seconds`` (model build and modal solution) and, for the shell,
-    ``identification`` (the ``ModeIdentification``) and ``shell_modes``.
+    ``identification`` (the ``ModeIdentification``) and ``shell_modes``. ``mesh_file`` (any
+    quadrilateral mesh meshio reads, e.g. Gmsh ``.msh``) replaces the generated shell panels;
+    the wall data still come from ``[carbody.section]``.
     """
     if model not in MODELS:
         raise ValueError(f"--model must be one of {MODELS}, got {model!r}")
@@ -101,7 +105,14 @@ def carbody_modes(case: VehicleCase, model: str, *, n_modes=4, n_elements=32, me
         basis = beam_modal_basis(fe, n_modes, points=points, damping_ratio=d["zeta"])
         info["dofs"] = fe.n_dofs
     else:
-        fe = assemble_shell(shell_carbody(case), mesh_size)
+        if mesh_file is not None:
+            import meshio
+
+            from fem.shell import assemble_shell_mesh
+
+            fe = assemble_shell_mesh(meshio.read(mesh_file), shell_carbody(case).wall, mass=d["mass"])
+        else:
+            fe = assemble_shell(shell_carbody(case), mesh_size)
         sm = solve_shell(fe, max(20, n_modes))
         info.update(dofs=fe.n_dofs, identification=sm.identification, shell_modes=sm, shell_model=fe)
         basis = shell_modal_basis(fe, sm, points=points, damping_ratio=d["zeta"])

@@ -286,6 +286,9 @@ def build_parser() -> argparse.ArgumentParser:
     pm.add_argument("--n-modes", type=int, default=4, help="vertical modes to keep")
     pm.add_argument("--elements", type=int, default=32, help="beam elements (eb, timoshenko)")
     pm.add_argument("--mesh-size", type=float, default=0.625, help="shell element size [m]")
+    pm.add_argument(
+        "--mesh", default=None, help="shell from a quadrilateral mesh file (e.g. Gmsh .msh) via meshio"
+    )
     pm.add_argument("--out", default="out/modes", help="output folder")
     pm.set_defaults(func=_cmd_modes)
 

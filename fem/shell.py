@@ -136,6 +136,7 @@ class ShellModel:
     mesh_size: float
     density: float
     panels: list
+    length: float = 0.0
     kind: str = "shell"
 
     @property
@@ -150,15 +151,18 @@ class ShellModel:
         """Operator: DOF vector → vertical displacement Uz on the floor centre line (y = 0) at
         positions ``x`` [m], exact (scikit-fem probes of the floor panel's Q9 field)."""
         x = np.atleast_1d(np.asarray(x, dtype=float))
-        if np.any(x < -1e-9) or np.any(x > self.carbody.length + 1e-9):
-            raise ValueError(f"positions {x.tolist()} m lie outside the carbody [0, {self.carbody.length}] m")
+        if np.any(x < -1e-9) or np.any(x > self.length + 1e-9):
+            raise ValueError(f"positions {x.tolist()} m lie outside the carbody [0, {self.length}] m")
         floor = self.panels[0]
-        s0 = float(floor["width"]) / 2  # panel coordinate of y = 0
-        P = floor["basis"].probes(np.vstack([np.clip(x, 0, self.carbody.length), np.full_like(x, s0)]))
+        t1, t2, n = floor["axes"]
+        pts = np.column_stack(
+            [np.clip(x, 0, self.length), np.zeros_like(x), np.full_like(x, floor["origin"][2])]
+        )
+        rel = pts - floor["origin"][None, :]
+        P = sp.csr_matrix(floor["basis"].probes(np.vstack([rel @ t1, rel @ t2])))
         # w on the floor = n·U with n = ±e_z: pick Uz of the panel's global nodes
         cols = self.dof(floor["global_nodes"], 2)
-        sign = float(np.sign(floor["axes"][2][2]))
-        P = sp.csr_matrix(P)
+        sign = float(np.sign(n[2]))
         return sp.csr_matrix((P.data * sign, cols[P.indices], P.indptr), shape=(x.size, self.n_dofs))
 
 
@@ -294,15 +298,8 @@ def _panels(carbody: ShellCarbody, h: float):
     return out
 
 
-def assemble_shell(carbody: ShellCarbody, mesh_size: float) -> ShellModel:
-    """Assemble K and M of the shell carbody with panels of about ``mesh_size`` [m] elements."""
-    h = _check_positive("mesh_size", mesh_size, "m")
-    panels = _panels(carbody, h)
-    wall = carbody.wall
-    rho = wall.density
-    if carbody.mass is not None:
-        rho = carbody.mass / (wall.thickness * carbody.wall_area())
-    # global nodes: panel DOF locations in 3-D, merged by rounded coordinates
+def _assemble_panels(panels, wall: Wall, rho: float, scale: float):
+    """K, M and the merged global nodes of a list of flat panels (each gets ``global_nodes``)."""
     coords = []
     for p in panels:
         p["full"] = Basis(p["mesh"], ElementQuad2(), intorder=FULL)
@@ -314,7 +311,7 @@ def assemble_shell(carbody: ShellCarbody, mesh_size: float) -> ShellModel:
         p["xyz"] = xyz
         coords.append(xyz)
     allc = np.vstack(coords)
-    key = np.round(allc / (1e-6 * max(1.0, carbody.length)))
+    key = np.round(allc / (1e-6 * max(1.0, scale)))
     _, first, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
     nodes = allc[first]
     n_nodes = nodes.shape[0]
@@ -329,6 +326,18 @@ def assemble_shell(carbody: ShellCarbody, mesh_size: float) -> ShellModel:
         T = _transformation(p["axes"], p["global_nodes"], n_nodes)
         K = K + T.T @ Kl @ T
         M = M + T.T @ Ml @ T
+    return ((K + K.T) * 0.5).tocsr(), ((M + M.T) * 0.5).tocsr(), nodes
+
+
+def assemble_shell(carbody: ShellCarbody, mesh_size: float) -> ShellModel:
+    """Assemble K and M of the shell carbody with panels of about ``mesh_size`` [m] elements."""
+    h = _check_positive("mesh_size", mesh_size, "m")
+    panels = _panels(carbody, h)
+    wall = carbody.wall
+    rho = wall.density
+    if carbody.mass is not None:
+        rho = carbody.mass / (wall.thickness * carbody.wall_area())
+    K, M, nodes = _assemble_panels(panels, wall, rho, carbody.length)
     floor_nodes = np.unique(panels[0]["global_nodes"])
     if carbody.lumped:
         M = M.tolil()
@@ -340,9 +349,85 @@ def assemble_shell(carbody: ShellCarbody, mesh_size: float) -> ShellModel:
                 for c in range(3):
                     M[6 * nd + c, 6 * nd + c] += m / near.size
         M = M.tocsr()
-    K = ((K + K.T) * 0.5).tocsr()
-    M = ((M + M.T) * 0.5).tocsr()
-    return ShellModel(K, M, nodes, floor_nodes, carbody, h, float(rho), panels)
+    return ShellModel(K, M, nodes, floor_nodes, carbody, h, float(rho), panels, length=carbody.length)
+
+
+def panels_from_mesh(mesh):
+    """Flat panels from a ``meshio.Mesh`` of quadrilaterals (e.g. a Gmsh mesh of the carbody
+    walls): elements are grouped by their plane, each group is projected onto its plane and
+    becomes one scikit-fem ``MeshQuad``. The carbody axis is x; the floor is the lowest
+    horizontal panel."""
+    quads = np.vstack([c.data[:, :4] for c in mesh.cells if c.type in ("quad", "quad8", "quad9")])
+    if quads.size == 0:
+        raise ValueError("the mesh has no quadrilateral cells (quad, quad8 or quad9)")
+    pts = np.asarray(mesh.points, dtype=float)
+    if pts.shape[1] == 2:
+        pts = np.column_stack([pts, np.zeros(len(pts))])
+    P = pts[quads]  # (n_el, 4, 3)
+    n = np.cross(P[:, 2] - P[:, 0], P[:, 3] - P[:, 1])
+    n /= np.linalg.norm(n, axis=1)[:, None]
+    flip = np.sign(n[np.arange(len(n)), np.argmax(np.abs(n) > 1e-6, axis=1)])
+    n *= flip[:, None]  # one orientation per plane
+    d = np.einsum("ij,ij->i", n, P[:, 0])
+    scale = np.ptp(pts, axis=0).max()
+    key = np.column_stack([np.round(n, 6), np.round(d / scale, 6)])
+    _, group = np.unique(key, axis=0, return_inverse=True)
+    panels = []
+    for g in np.unique(group):
+        el = np.flatnonzero(group.ravel() == g)
+        normal = n[el[0]]
+        e = np.array([1.0, 0, 0]) if abs(normal[0]) < 0.9 else np.array([0, 1.0, 0])
+        t1 = e - (e @ normal) * normal
+        t1 /= np.linalg.norm(t1)
+        t2 = np.cross(normal, t1)
+        used, local_t = np.unique(quads[el], return_inverse=True)
+        origin = pts[used[0]]
+        loc = np.vstack([(pts[used] - origin) @ t1, (pts[used] - origin) @ t2])
+        t = local_t.reshape(-1, 4).T.copy()
+        # counter-clockwise in the panel's own coordinates (positive Jacobian)
+        a = loc[:, t]
+        area = (a[0, 1] - a[0, 0]) * (a[1, 3] - a[1, 0]) - (a[1, 1] - a[1, 0]) * (a[0, 3] - a[0, 0])
+        t[:, area < 0] = t[::-1][:, area < 0]
+        panels.append(
+            {"mesh": MeshQuad(loc, t), "axes": (t1, t2, np.cross(t1, t2)), "origin": origin, "width": None}
+        )
+    return panels
+
+
+def assemble_shell_mesh(mesh, wall: Wall, *, mass=None) -> ShellModel:
+    """Shell carbody from an imported quadrilateral mesh (x along the carbody, from 0; z up).
+
+    ``mass`` [kg] smears that total over the walls; otherwise ``wall.density`` is used.
+    """
+    panels = panels_from_mesh(mesh)
+    pts = np.asarray(mesh.points, dtype=float)
+    length = float(np.ptp(pts[:, 0]))
+    K, M, nodes = _assemble_panels(panels, wall, 1.0, length)
+    area = sum(float(np.sum(p["full"].dx)) for p in panels)
+    if mass is not None:
+        rho = _check_positive("mass", mass, "kg") / (wall.thickness * area)
+    elif wall.density is not None:
+        rho = wall.density
+    else:
+        raise ValueError("give the carbody mass or the wall density")
+    M = M * rho  # assembled with unit density
+    horizontal = [i for i, p in enumerate(panels) if abs(p["axes"][2][2]) > 0.999]
+    if not horizontal:
+        raise ValueError("the mesh has no horizontal panel to serve as the floor")
+    floor = min(horizontal, key=lambda i: panels[i]["origin"][2])
+    panels.insert(0, panels.pop(floor))
+    sizes = [np.sqrt(np.min(p["full"].dx.sum(axis=1))) for p in panels]
+    return ShellModel(
+        K,
+        M.tocsr(),
+        nodes,
+        np.unique(panels[0]["global_nodes"]),
+        None,
+        float(np.min(sizes)),
+        float(rho),
+        panels,
+        length=length,
+    )
 
 
 def shell_mesh(model: ShellModel, vectors=None, names=None):

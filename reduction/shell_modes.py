@@ -35,7 +35,7 @@ def solve_shell(model, n_elastic=20, *, solver="auto") -> ShellModes:
         model.mass.diagonal(),
         sol.vectors[:, sol.n_rigid :],
         sol.elastic_f_hz,
-        model.carbody.length,
+        model.length,
     )
     return ShellModes(sol, ident, time.perf_counter() - t0)
 
@@ -57,7 +57,7 @@ def shell_modal_basis(
         this is an error that lists the ranked candidates.
     """
     ident = modes.identification
-    L = model.carbody.length
+    L = model.length
     if select is None:
         select = [k for k, lab in enumerate(ident.labels) if lab.startswith("VERT-BEND")]
         if not select:

@@ -241,3 +241,39 @@ def test_refine_command_for_timoshenko_and_shell(tmp_path):
     assert rv["observed_rate"] > 1.0
     assert rv["extrapolated_hz"] == pytest.approx(s["levels"][-1]["vert_bend_1_hz"], rel=0.01)
     assert all(lv["mac_vert_bend_1_vs_finest"] > 0.99 for lv in s["levels"])
+
+
+def test_shell_mesh_export_and_gmsh_import_round_trip(tmp_path):
+    import meshio
+
+    from fem.shell import assemble_shell_mesh, shell_mesh
+
+    carbody = _shell(car_section(3.0, 3.5, 2.6, 2.0, 0.12))
+    m = assemble_shell(carbody, 1.25)
+    a = solve_shell(m, 6)
+    meshio.write(tmp_path / "car.msh", shell_mesh(m), file_format="gmsh22")
+    m2 = assemble_shell_mesh(meshio.read(tmp_path / "car.msh"), carbody.wall, mass=36000.0)
+    b = solve_shell(m2, 6)
+    assert m2.n_dofs == m.n_dofs and len(m2.panels) == 6
+    assert np.allclose(b.identification.f_hz, a.identification.f_hz, rtol=1e-10)
+    assert b.identification.labels == a.identification.labels
+    # and through the command line
+    out = tmp_path / "cli"
+    assert (
+        main(
+            [
+                "modes",
+                "paper_set_a",
+                "--model",
+                "shell",
+                "--mesh",
+                str(tmp_path / "car.msh"),
+                "--n-modes",
+                "1",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
+    assert (out / "modes.npz").is_file()
