@@ -15,7 +15,7 @@ from cases import load_vehicle
 from cases.absorber import HINF_MUS, TUNING_BAND
 from coupling import design as D
 from coupling import dva
-from coupling.frf import _outputs, input_vector, wheelset_response
+from coupling.frf import input_vector, output_rows, wheelset_response
 
 from ._timing import best_time
 
@@ -57,7 +57,7 @@ def run() -> dict:
         from coupling import assemble
 
         m = assemble(v)
-        _, rows = _outputs(m, obj.points, False)
+        _, rows = output_rows(m, obj.points, False)
         H = wheelset_response(m, obj.f_hz, rows, method="direct")
         return np.abs(np.einsum("ofk,fk->of", H, input_vector(m, 2 * np.pi * obj.f_hz, 300 / 3.6))).max()
 

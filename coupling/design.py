@@ -18,7 +18,7 @@ from scipy.optimize import minimize
 from . import dva
 from .assembly import assemble
 from .checks import positive
-from .frf import _extrema, _outputs, input_vector, wheelset_response
+from .frf import input_vector, local_extrema, output_rows, wheelset_response
 from .mounts import KelvinVoigt, ThreeElement
 from .vehicle import Vehicle
 
@@ -166,7 +166,7 @@ class PeakObjective:
         """|response| per metre of track input, shape (n_speeds or 1, n_points, n_f)."""
         model = assemble(self.vehicle.with_mount(mount, self.equipment))
         f = self.f_hz
-        _, rows = _outputs(model, self.points, False)
+        _, rows = output_rows(model, self.points, False)
         H = wheelset_response(model, f, rows)  # (n_out, n_f, 4)
         w = 2 * np.pi * f
         speeds = [None] if self.speeds_m_s is None else self.speeds_m_s
@@ -179,7 +179,7 @@ class PeakObjective:
         flat = mag.reshape(-1, mag.shape[-1])
         best = float(flat.max())
         for row in flat:  # refine the grid maximum of each curve
-            for e in _extrema(self.f_hz, row, "max"):
+            for e in local_extrema(self.f_hz, row, "max"):
                 best = max(best, e.value)
         return best
 

@@ -229,10 +229,12 @@ def three_element_tuning(mu):
 def equal_peak_damping(mu, gamma, alpha=np.inf, bracket=(1e-3, 2.0)) -> float:
     """ζ at which the two resonance peaks of |X/X_st| are equal (root finding, no fit)."""
 
+    lam_fixed = fixed_points(mu, gamma, alpha)[0]
+    lam_q = lam_fixed[len(lam_fixed) // 2]  # the middle invariant point separates the two peaks
+
     def diff(z):
         pk = resonance_peaks(mu, gamma, z, alpha)
-        if len(pk) < 2:  # over-damped: a single merged peak; treat as balanced from above
-            lam_q = fixed_points(mu, gamma, alpha)[0][len(fixed_points(mu, gamma, alpha)[0]) // 2]
+        if len(pk) < 2:  # one merged peak: its side of Q tells which peak has won
             return 1.0 if pk[0][0] < lam_q else -1.0
         return pk[0][1] - pk[-1][1]
 

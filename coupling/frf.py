@@ -32,7 +32,7 @@ class Extremum:
     value: float
 
 
-def _extrema(f, y, kind: str) -> list[Extremum]:
+def local_extrema(f, y, kind: str) -> list[Extremum]:
     """Interior local maxima (``kind='max'``) or minima of y(f), refined by a parabola."""
     s = y if kind == "max" else -y
     i = np.flatnonzero((s[1:-1] > s[:-2]) & (s[1:-1] >= s[2:])) + 1
@@ -88,12 +88,12 @@ class FrequencyResponse:
     def peaks(self, name: str, band=(0.0, np.inf)) -> list[Extremum]:
         """Local maxima of |H| inside ``band`` [Hz], ascending in frequency."""
         f, sel = self._band(band)
-        return _extrema(f, self.magnitude(name)[sel], "max")
+        return local_extrema(f, self.magnitude(name)[sel], "max")
 
     def minima(self, name: str, band=(0.0, np.inf)) -> list[Extremum]:
         """Local minima of |H| inside ``band`` [Hz], ascending in frequency."""
         f, sel = self._band(band)
-        return _extrema(f, self.magnitude(name)[sel], "min")
+        return local_extrema(f, self.magnitude(name)[sel], "min")
 
     def peak(self, name: str, band=(4.0, 20.0)) -> Extremum:
         """The largest value of |H| in ``band`` [Hz] (a band edge if |H| is monotonic there)."""
@@ -123,7 +123,9 @@ class FrequencyResponse:
         atomic_write(Path(path), write)
 
 
-def _outputs(model: VehicleModel, points, equipment) -> tuple[tuple[str, ...], np.ndarray]:
+def output_rows(model: VehicleModel, points, equipment) -> tuple[tuple[str, ...], np.ndarray]:
+    """Names and DOF rows (n_outputs, n_dofs) of carbody points {name: ξ [m]} (default the
+    centre) and equipment units (True: all; or a sequence of names)."""
     points = {"carbody_centre": 0.0} if points is None else dict(points)
     names = list(points)
     rows = [model.carbody_row(list(points.values()))] if points else []
@@ -255,7 +257,7 @@ def frequency_response(
     -------
     FrequencyResponse
     """
-    names, rows = _outputs(model, points, equipment)
+    names, rows = output_rows(model, points, equipment)
     f = _check_f(f_hz)
     x = displacement_response(model, f, rows, speed_m_s, method)
     acc = -((2 * np.pi * f) ** 2) * x

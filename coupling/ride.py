@@ -29,7 +29,7 @@ import numpy as np
 
 from .assembly import VehicleModel
 from .checks import positive
-from .frf import _outputs, displacement_response
+from .frf import displacement_response, output_rows
 
 # --- RMS / PSD method -------------------------------------------------------------------------
 
@@ -86,7 +86,7 @@ def psd_response(
     if f_hz is None:
         f_hz = np.linspace(v / hi, v / lo, 20001)
     f = np.asarray(f_hz, dtype=float)
-    names, rows = _outputs(model, points, equipment)
+    names, rows = output_rows(model, points, equipment)
     x = displacement_response(model, f, rows, speed_m_s=v)
     acc2 = np.abs(x) ** 2 * (2 * np.pi * f) ** 4
     st = np.where((f >= v / hi) & (f <= v / lo), spectrum.temporal_psd(f, v), 0.0)

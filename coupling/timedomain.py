@@ -23,7 +23,7 @@ from scipy.signal import lfilter
 
 from .assembly import VehicleModel
 from .checks import positive
-from .frf import _outputs
+from .frf import output_rows
 
 
 @dataclass(frozen=True)
@@ -82,7 +82,7 @@ class TimeSolver:
     def __init__(self, model: VehicleModel, dt: float, *, points=None, equipment=True):
         self.model = model
         self.dt = positive("dt", dt, "s")
-        self.names, rows = _outputs(model, points, equipment)
+        self.names, rows = output_rows(model, points, equipment)
         ss = model.state_space
         A, B0, B1 = ss.A, ss.B0, ss.B1
         n = A.shape[0]
