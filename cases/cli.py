@@ -238,7 +238,7 @@ def build_parser() -> argparse.ArgumentParser:
     pp.add_argument("--quiet", action="store_true", help="no progress bar")
     pp.set_defaults(func=_cmd_paper)
 
-    pr = sub.add_parser("refine", help="mesh refinement study of the FE carbody beam")
+    pr = sub.add_parser("refine", help="mesh refinement study of the carbody model (eb, timoshenko, shell)")
     pr.add_argument("vehicle", nargs="?", default="paper_set_a", help="vehicle file or case name")
     pr.add_argument("--model", default="eb", help="eb, timoshenko or shell")
     pr.add_argument("--levels", type=int, default=4, help="number of refinement levels")
@@ -280,7 +280,7 @@ def build_parser() -> argparse.ArgumentParser:
     ps.add_argument("--out", default=None, help="output folder (default out/sweep/<study name>)")
     ps.set_defaults(func=_cmd_sweep)
 
-    pm = sub.add_parser("modes", help="carbody modes: table, NPZ and VTU files")
+    pm = sub.add_parser("modes", help="carbody modes: table, NPZ, VTU and UFF files")
     pm.add_argument("vehicle", help="vehicle file or case name")
     pm.add_argument("--model", default="eb", help="eb (Hermite FE), timoshenko, shell or analytical")
     pm.add_argument("--n-modes", type=int, default=4, help="vertical modes to keep")
