@@ -169,9 +169,13 @@ def _cmd_ride(args) -> int:
         args.seed,
         designs=not args.no_designs,
         progress=not args.quiet,
+        profile_csv=args.profile,
     )
     ride.write(sweep, args.out, case.name)
-    print(f"{case.name}: {sweep.settings['spectrum']}, {args.duration:g} s, seed {args.seed}")
+    print(
+        f"{case.name}: {sweep.settings['spectrum']}, {args.duration:g} s"
+        + ("" if args.profile else f", seed {args.seed}")
+    )
     print(
         f"{'scheme':<15} {'km/h':>6} "
         + " ".join(f"{o[:14]:>15}" for o in sweep.outputs)
@@ -184,7 +188,8 @@ def _cmd_ride(args) -> int:
                 for j in range(len(sweep.outputs))
             )
             print(f"{s:<15} {v:>6.0f} {cells}")
-    print(f"time domain vs PSD method: largest RMS difference {100 * sweep.method_agreement:.2f} %")
+    if np.isfinite(sweep.method_agreement):
+        print(f"time domain vs PSD method: largest RMS difference {100 * sweep.method_agreement:.2f} %")
     print(f"wrote {args.out}/ride.csv, ride.json, ride_rms.png, ride_sperling.png")
     return 0
 
@@ -264,6 +269,9 @@ def build_parser() -> argparse.ArgumentParser:
     pr2.add_argument("--track", default="fra5", help="fra1..fra6, german-low, german-high, china-ballastless")
     pr2.add_argument("--duration", type=float, default=60.0, help="record length [s]")
     pr2.add_argument("--seed", type=int, default=1, help="random seed of the track profile")
+    pr2.add_argument(
+        "--profile", default=None, help="measured profile CSV (distance_m, elevation_m) instead of --track"
+    )
     pr2.add_argument("--no-designs", action="store_true", help="only the schemes of the vehicle file")
     pr2.add_argument("--quiet", action="store_true", help="no progress bar")
     pr2.add_argument("--out", default="out/ride", help="output folder")

@@ -47,13 +47,25 @@ def schemes_for(case: VehicleCase, designs: bool = True) -> dict:
 
 
 def run(
-    case: VehicleCase, speeds_kmh, track="fra5", duration=60.0, seed=1, designs=True, progress=True
+    case: VehicleCase,
+    speeds_kmh,
+    track="fra5",
+    duration=60.0,
+    seed=1,
+    designs=True,
+    progress=True,
+    profile_csv=None,
 ) -> RideSweep:
-    """The ride sweep of a case (speeds in km/h)."""
+    """The ride sweep of a case (speeds in km/h); ``profile_csv`` replaces the synthetic track
+    by a measured profile (distance [m], elevation [m])."""
+    from coupling.track import load_profile_csv
+
+    profile = None if profile_csv is None else load_profile_csv(profile_csv)
     return ride_sweep(
         schemes_for(case, designs),
-        track_spectrum(track),
+        None if profile is not None else track_spectrum(track),
         np.asarray(speeds_kmh, dtype=float) * KMH,
+        profile=profile,
         duration=duration,
         seed=seed,
         progress=progress,

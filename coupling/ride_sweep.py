@@ -57,7 +57,9 @@ class RideSweep:
     @property
     def method_agreement(self) -> float:
         """Largest |RMS_time / RMS_PSD − 1| over schemes, speeds and outputs."""
-        return float(max(np.max(np.abs(v["rms"] / v["rms_psd"] - 1)) for v in self.values.values()))
+        return float(
+            max(np.nanmax(np.abs(v["rms"] / v["rms_psd"] - 1), initial=np.nan) for v in self.values.values())
+        )
 
     def to_rows(self) -> list[dict]:
         rows = []
@@ -72,9 +74,10 @@ class RideSweep:
 
 def ride_sweep(
     schemes: dict,
-    spectrum: TrackSpectrum,
+    spectrum: TrackSpectrum | None,
     speeds_m_s,
     *,
+    profile=None,
     duration=60.0,
     seed=1,
     dt=1e-3,
@@ -88,7 +91,11 @@ def ride_sweep(
     ----------
     schemes : dict of str to Vehicle
         Same vehicle with different mounts, typically.
-    spectrum : TrackSpectrum
+    spectrum : TrackSpectrum or None
+        Spectrum to synthesise the profile from (and for the PSD method).
+    profile : coupling.track.Profile, optional
+        A given (e.g. measured) profile instead of a synthetic one, used at every speed; the PSD
+        method then has no spectrum and its quantities are NaN.
     speeds_m_s : sequence of float
     duration : float
         Record length T [s]; it must span one period of the lowest input frequency v/λ_max
@@ -108,13 +115,16 @@ def ride_sweep(
     for v in speeds:
         positive("speed", v, "m/s")
     duration = positive("duration", duration, "s")
-    lo, hi = spectrum.band(lam_band)
-    f_min = speeds.min() / hi
-    if duration < 1 / f_min:
-        raise ValueError(
-            f"duration = {duration} s is too short for the lowest input frequency {f_min:.3f} Hz "
-            f"(wavelength {hi} m at {speeds.min() * 3.6:.0f} km/h): it needs at least {1 / f_min:.1f} s"
-        )
+    if profile is None and spectrum is None:
+        raise ValueError("give a track spectrum or a profile")
+    if profile is None:
+        lo, hi = spectrum.band(lam_band)
+        f_min = speeds.min() / hi
+        if duration < 1 / f_min:
+            raise ValueError(
+                f"duration = {duration} s is too short for the lowest input frequency {f_min:.3f} Hz "
+                f"(wavelength {hi} m at {speeds.min() * 3.6:.0f} km/h): it needs at least {1 / f_min:.1f} s"
+            )
     if duration < 5.0:
         raise ValueError(f"duration = {duration} s is shorter than one 5 s Sperling window")
     first = next(iter(schemes.values()))
@@ -127,32 +137,47 @@ def ride_sweep(
     values = {s: {q: np.zeros((speeds.size, len(outputs))) for q in QUANTITIES} for s in schemes}
     bar = tqdm(total=speeds.size * len(schemes), desc="ride sweep", disable=not progress)
     fs = 1 / dt
+    given = profile
     for i, v in enumerate(speeds):
-        profile = synthesize_ifft(spectrum, v * duration, dx=min(0.25, lo / 4), lam_band=(lo, hi), seed=seed)
+        if given is None:
+            profile = synthesize_ifft(
+                spectrum, v * duration, dx=min(0.25, lo / 4), lam_band=(lo, hi), seed=seed
+            )
         for name, model in models.items():
             lam = model.state_space.eigen[0]
             n_settle = int(np.ceil(5.0 / float(np.min(-lam.real)) / dt))
             n = int(np.floor(duration / dt))
             t = np.arange(n_settle + n) * dt
+            if given is not None and not given.periodic:
+                need = v * t[-1] + np.ptp(model.vehicle.wheelset_xi)
+                if need > given.length:
+                    raise ValueError(
+                        f"the profile is {given.length:.0f} m long; {duration} s at {v * 3.6:.0f} km/h (with a "
+                        f"{t[n_settle]:.1f} s lead-in) needs {need:.0f} m: shorten --duration or lower the speeds"
+                    )
             u = wheelset_inputs(profile, model.vehicle.wheelset_xi, v, t)
             res = solvers[name].run(u)
             acc = res.acceleration[:, n_settle:]
-            psd = psd_response(model, spectrum, v, points=points, lam_band=(lo, hi))
+            psd = (
+                None
+                if given is not None
+                else psd_response(model, spectrum, v, points=points, lam_band=(lo, hi))
+            )
             for j, out in enumerate(outputs):
                 values[name]["rms"][i, j] = rms(acc[j])
-                values[name]["rms_psd"][i, j] = psd.rms(out)
+                values[name]["rms_psd"][i, j] = np.nan if psd is None else psd.rms(out)
                 values[name]["sperling"][i, j] = sperling_filter(res.acceleration[j], fs, skip=n_settle)
-                values[name]["sperling_psd"][i, j] = psd.sperling(out)
+                values[name]["sperling_psd"][i, j] = np.nan if psd is None else psd.sperling(out)
                 values[name]["sperling_line_sum"][i, j] = sperling_line_sum(acc[j], fs).value
             bar.update()
     bar.close()
     settings = {
-        "spectrum": spectrum.name,
-        "wavelength_band_m": [lo, hi],
+        "spectrum": spectrum.name if given is None else given.source,
+        "wavelength_band_m": [lo, hi] if given is None else None,
         "duration_s": duration,
-        "seed": seed,
+        "seed": seed if given is None else None,
         "dt_s": dt,
         "sperling": "weighting-filter form (B_s), 4.42 a_w,rms^0.3; line sum: 5 s rectangular windows, mean",
-        "synthesis": "IFFT, deterministic amplitudes, one period = v T",
+        "synthesis": "IFFT, deterministic amplitudes, one period = v T" if given is None else "given profile",
     }
     return RideSweep(speeds, tuple(schemes), outputs, values, settings)

@@ -221,3 +221,52 @@ def test_ride_command_errors(tmp_path, capsys, extra, message):
     assert main(["ride", "paper_set_a", "--quiet", "--out", str(tmp_path), *extra]) == 2
     assert message in capsys.readouterr().err
     assert not list(tmp_path.iterdir())
+
+
+def test_ride_command_with_a_measured_profile(tmp_path, capsys):
+    from coupling.track import synthesize_ifft, track_spectrum
+
+    prof = synthesize_ifft(track_spectrum("fra5"), 3000.0, 0.25, seed=2)
+    p = tmp_path / "measured.csv"
+    p.write_text(
+        "distance_m,elevation_m\n"
+        + "\n".join(f"{x:.3f},{z:.6e}" for x, z in zip(prof.x, prof.z, strict=True))
+    )
+    args = [
+        "ride",
+        "paper_set_a",
+        "--profile",
+        str(p),
+        "--speeds",
+        "200",
+        "--duration",
+        "20",
+        "--no-designs",
+        "--quiet",
+    ]
+    assert main([*args, "--out", str(tmp_path / "o")]) == 0
+    r = json.loads((tmp_path / "o" / "ride.json").read_text())
+    rms_c = r["schemes"]["original"]["rms"]["carbody_centre"][0]
+    assert 0.1 < rms_c < 2.0
+    assert r["settings"]["synthesis"] == "given profile"
+    # too short a profile for the speed and duration: a message, no files
+    assert (
+        main(
+            [
+                "ride",
+                "paper_set_a",
+                "--profile",
+                str(p),
+                "--speeds",
+                "360",
+                "--duration",
+                "60",
+                "--quiet",
+                "--out",
+                str(tmp_path / "x"),
+            ]
+        )
+        == 2
+    )
+    assert "the profile is" in capsys.readouterr().err
+    assert not (tmp_path / "x").exists()
