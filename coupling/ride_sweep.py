@@ -56,10 +56,11 @@ class RideSweep:
 
     @property
     def method_agreement(self) -> float:
-        """Largest |RMS_time / RMS_PSD − 1| over schemes, speeds and outputs."""
-        return float(
-            max(np.nanmax(np.abs(v["rms"] / v["rms_psd"] - 1), initial=np.nan) for v in self.values.values())
-        )
+        """Largest |RMS_time / RMS_PSD − 1| over schemes, speeds and outputs (NaN without a
+        PSD method, i.e. for a given profile)."""
+        ratios = np.concatenate([np.ravel(v["rms"] / v["rms_psd"] - 1) for v in self.values.values()])
+        ratios = ratios[np.isfinite(ratios)]
+        return float(np.max(np.abs(ratios))) if ratios.size else float("nan")
 
     def to_rows(self) -> list[dict]:
         rows = []
