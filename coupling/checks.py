@@ -6,7 +6,8 @@ import math
 
 
 def positive(field: str, value, unit: str, *, allow_zero: bool = False) -> float:
-    """Return ``value`` as float, or raise ``ValueError`` unless it is finite and > 0 (or >= 0)."""
+    """Return ``value`` as float, or raise ``ValueError`` naming ``field`` and ``unit`` unless it
+    is finite and > 0 (>= 0 with ``allow_zero``)."""
     try:
         v = float(value)
     except (TypeError, ValueError):
@@ -18,7 +19,8 @@ def positive(field: str, value, unit: str, *, allow_zero: bool = False) -> float
 
 
 def finite(field: str, value, unit: str) -> float:
-    """Return ``value`` as float, or raise ``ValueError`` unless it is finite."""
+    """Return ``value`` as float, or raise ``ValueError`` naming ``field`` and ``unit`` unless it
+    is finite."""
     try:
         v = float(value)
     except (TypeError, ValueError):

@@ -54,7 +54,7 @@ class MassRatio:
 
 
 def mass_ratio(vehicle: Vehicle, equipment: str, mode: int = 0) -> MassRatio:
-    """Mass ratios of ``equipment`` on elastic carbody mode ``mode`` (0: the first)."""
+    """Mass ratios of ``equipment`` of ``vehicle`` on elastic carbody mode ``mode`` (0: the first)."""
     unit = vehicle.unit(equipment)
     body = vehicle.carbody
     basis = body.modes.scaled_to_modal_mass(body.mass)
@@ -86,7 +86,8 @@ def single_mode_design(mu, kind: str, method: str) -> dva.Design:
 
 
 def mount_from_design(design: dva.Design, absorber_mass: float, omega_r: float):
-    """KelvinVoigt or ThreeElement (totals) from a dimensionless design (eq. 64)."""
+    """KelvinVoigt or ThreeElement (totals) from a dimensionless design (eq. 64), for the
+    ``absorber_mass`` [kg] and the target mode's ``omega_r`` [rad/s]."""
     v = design.mount_values(absorber_mass, omega_r, n_mounts=1)
     if design.kind == "kelvin_voigt":
         return KelvinVoigt(v["k_n_per_m"], v["c_ns_per_m"])
@@ -98,6 +99,11 @@ def design_mount(vehicle, equipment, kind, method="closed-form", refined=False, 
 
     Parameters
     ----------
+    vehicle : Vehicle
+    equipment : str
+    kind : {"kelvin_voigt", "three_element"}
+    method : {"closed-form", "hinf"}
+        Fixed-point closed forms, or the numerical single-mode H∞ optimum.
     refined : bool
         Use the free–free refinement (μ', reduced mass) instead of μ_e and m_e.
 

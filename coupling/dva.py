@@ -75,6 +75,15 @@ def amplification(lam, mu, gamma, zeta, alpha=np.inf):
 def fixed_points(mu, gamma, alpha=np.inf):
     """Damping-invariant frequency ratios and heights.
 
+    Parameters
+    ----------
+    mu : float
+        Effective mass ratio μ_e.
+    gamma : float
+        Tuning γ = ω_a/ω_r.
+    alpha : float
+        k_b/k of a three-element absorber; ``np.inf`` for Kelvin–Voigt.
+
     Returns
     -------
     lam : ndarray
@@ -116,6 +125,8 @@ def _parabola_max(x, y, k):
 def resonance_peaks(mu, gamma, zeta, alpha=np.inf):
     """The local maxima of |X/X_st| over λ, ascending in λ (one or two (λ, height) pairs).
 
+    ``mu``, ``gamma``, ``zeta`` and ``alpha`` are μ_e, γ, ζ and k_b/k as in :func:`amplification`.
+
     A grid of 1401 points over λ ∈ [0.2, 3], then a 41-point zoom around each grid maximum
     and a parabola through the zoomed maximum: heights to about 1e-10 relative.
     """
@@ -137,7 +148,7 @@ def resonance_peaks(mu, gamma, zeta, alpha=np.inf):
 
 
 def peak(mu, gamma, zeta, alpha=np.inf) -> float:
-    """max over λ of |X/X_st| (the H∞ measure)."""
+    """max over λ of |X/X_st| (the H∞ measure) for μ_e ``mu``, γ ``gamma``, ζ ``zeta``, k_b/k ``alpha``."""
     return max(h for _, h in resonance_peaks(mu, gamma, zeta, alpha))
 
 
@@ -201,14 +212,14 @@ class Design:
 
 
 def den_hartog(mu) -> Design:
-    """Kelvin–Voigt fixed-point design: γ = 1/(1+μ), ζ = √(3μ/(8(1+μ)))."""
+    """Kelvin–Voigt fixed-point design for mass ratio ``mu``: γ = 1/(1+μ), ζ = √(3μ/(8(1+μ)))."""
     mu = _mu(mu)
     g, z = 1 / (1 + mu), np.sqrt(3 * mu / (8 * (1 + mu)))
     return Design("den_hartog", mu, g, z, np.inf, peak(mu, g, z))
 
 
 def kelvin_voigt_hinf_exact(mu) -> Design:
-    """Exact H∞ optimum of the Kelvin–Voigt absorber (Nishihara & Asami 2002, closed form)."""
+    """Exact H∞ optimum for mass ratio ``mu`` of the Kelvin–Voigt absorber (Nishihara & Asami 2002, closed form)."""
     mu = _mu(mu)
     g = (2 / (1 + mu)) * np.sqrt(
         2
@@ -220,14 +231,22 @@ def kelvin_voigt_hinf_exact(mu) -> Design:
 
 
 def three_element_tuning(mu):
-    """(γ_opt, α_opt, common invariant height 1/r) of the three-element fixed-point design."""
+    """(γ_opt, α_opt, common invariant height 1/r) of the three-element fixed-point design for mass ratio ``mu``."""
     mu = _mu(mu)
     r = np.sqrt(mu / (1 + mu))
     return np.sqrt((1 - r) / (1 + mu)), 2 * r / (1 - r), 1 / r
 
 
 def equal_peak_damping(mu, gamma, alpha=np.inf, bracket=(1e-3, 2.0)) -> float:
-    """ζ at which the two resonance peaks of |X/X_st| are equal (root finding, no fit)."""
+    """ζ at which the two resonance peaks of |X/X_st| are equal (root finding, no fit).
+
+    Parameters
+    ----------
+    mu, gamma, alpha : float
+        μ_e, γ and k_b/k (``np.inf``: Kelvin–Voigt).
+    bracket : (float, float)
+        Range of ζ searched (on a log grid, then Brent's method).
+    """
 
     lam_fixed = fixed_points(mu, gamma, alpha)[0]
     lam_q = lam_fixed[len(lam_fixed) // 2]  # the middle invariant point separates the two peaks
@@ -249,7 +268,7 @@ def equal_peak_damping(mu, gamma, alpha=np.inf, bracket=(1e-3, 2.0)) -> float:
 
 
 def three_element_fixed_point(mu) -> Design:
-    """Closed-form three-element design: equal P, Q, R heights, then equal resonance peaks."""
+    """Closed-form three-element design for mass ratio ``mu``: equal P, Q, R heights, then equal resonance peaks."""
     g, a, _ = three_element_tuning(mu)
     z = equal_peak_damping(mu, g, a)
     return Design("fixed_point", float(mu), float(g), z, float(a), peak(mu, g, z, a))
@@ -302,12 +321,12 @@ def _hinf(mu, start: Design, kelvin_voigt: bool, starts=3) -> Design:
 
 
 def kelvin_voigt_hinf(mu, starts=3) -> Design:
-    """Numerical H∞ optimum of the Kelvin–Voigt absorber (starts from Den Hartog)."""
+    """Numerical H∞ optimum of the Kelvin–Voigt absorber for ``mu``, from Den Hartog and ``starts`` − 1 perturbed starts."""
     return _hinf(_mu(mu), den_hartog(mu), True, starts)
 
 
 def three_element_hinf(mu, starts=3) -> Design:
-    """Numerical H∞ optimum of the three-element absorber (starts from the fixed-point design)."""
+    """Numerical H∞ optimum of the three-element absorber for ``mu``, from the fixed-point design and ``starts`` − 1 perturbed starts."""
     return _hinf(_mu(mu), three_element_fixed_point(mu), False, starts)
 
 
@@ -315,7 +334,7 @@ def three_element_hinf(mu, starts=3) -> Design:
 
 
 def effective_mass_ratio(absorber_mass, modal_mass, phi) -> float:
-    """μ_e = (m_a/M) φ², with φ the mode value at the mount for a modal mass M [kg]."""
+    """μ_e = (m_a/M) φ² for ``absorber_mass`` m_a [kg], ``modal_mass`` M [kg] and ``phi``, the mode value at the mount for that modal mass."""
     m = positive("absorber_mass", absorber_mass, "kg")
     M = positive("modal_mass", modal_mass, "kg")
     return m / M * float(phi) ** 2
@@ -324,7 +343,8 @@ def effective_mass_ratio(absorber_mass, modal_mass, phi) -> float:
 def free_free_mass_ratio(absorber_mass, carbody_mass, phi):
     """Refined ratio for a free–free carbody: μ' = μφ²/(1+μ) and the reduced mass [kg].
 
-    μ = m_a/M with M the carbody mass (= modal mass of the φ normalisation).
+    μ = m_a/M with ``absorber_mass`` m_a [kg] and ``carbody_mass`` M [kg] (= the modal mass of
+    the normalisation of ``phi``, the mode value at the mount).
     """
     m = positive("absorber_mass", absorber_mass, "kg")
     M = positive("carbody_mass", carbody_mass, "kg")

@@ -124,8 +124,8 @@ class FrequencyResponse:
 
 
 def output_rows(model: VehicleModel, points, equipment) -> tuple[tuple[str, ...], np.ndarray]:
-    """Names and DOF rows (n_outputs, n_dofs) of carbody points {name: ξ [m]} (default the
-    centre) and equipment units (True: all; or a sequence of names)."""
+    """Names and DOF rows (n_outputs, n_dofs) of ``model``'s carbody ``points`` {name: ξ [m]}
+    (default the centre) and ``equipment`` units (True: all; or a sequence of names)."""
     points = {"carbody_centre": 0.0} if points is None else dict(points)
     names = list(points)
     rows = [model.carbody_row(list(points.values()))] if points else []
@@ -141,7 +141,8 @@ def output_rows(model: VehicleModel, points, equipment) -> tuple[tuple[str, ...]
 
 
 def input_vector(model: VehicleModel, omega: np.ndarray, speed_m_s: float | None) -> np.ndarray:
-    """E(ω) of shape (n_f, 4): ones (in phase) or e^{−iωτ_k} for speed [m/s]."""
+    """E(ω) of shape (n_f, 4) for the ``model``'s wheelsets at ``omega`` [rad/s]: ones (in phase,
+    ``speed_m_s`` None) or e^{−iωτ_k} at ``speed_m_s`` [m/s]."""
     if speed_m_s is None:
         return np.ones((omega.size, 4), dtype=complex)
     phase = np.outer(omega, model.vehicle.wheelset_delays(speed_m_s))
@@ -161,7 +162,8 @@ _BLOCK = 1024  # frequencies per block in the modal FRF
 
 
 def wheelset_response(model: VehicleModel, f_hz, rows, method="modal") -> np.ndarray:
-    """Displacement FRFs of output ``rows`` (n_out, n_dofs) to each wheelset input separately.
+    """Displacement FRFs of output ``rows`` (n_out, n_dofs) of ``model`` to each wheelset input
+    separately, at frequencies ``f_hz`` [Hz].
 
     Returns a complex array (n_out, n_f, 4) [m/m]: column k is the response to a unit
     displacement of wheelset k alone. See the module docstring for ``method``.
@@ -214,7 +216,8 @@ def wheelset_response(model: VehicleModel, f_hz, rows, method="modal") -> np.nda
 
 
 def displacement_response(model: VehicleModel, f_hz, rows, speed_m_s=None, method="modal"):
-    """Displacement FRF of output ``rows`` (n_out, n_dofs) per metre of track input.
+    """Displacement FRF of output ``rows`` (n_out, n_dofs) of ``model`` per metre of track input,
+    at frequencies ``f_hz`` [Hz].
 
     In phase (``speed_m_s=None``) or time-lagged at speed [m/s]. Returns a complex array
     (n_out, n_f) [m/m]. See the module docstring for ``method``.

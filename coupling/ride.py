@@ -76,7 +76,11 @@ class PSDResponse:
 def psd_response(
     model: VehicleModel, spectrum, speed_m_s, *, points=None, equipment=True, lam_band=None, f_hz=None
 ) -> PSDResponse:
-    """PSD response method with the time-lagged FRF of one track profile at speed [m/s].
+    """PSD response method with the time-lagged FRF of one track profile.
+
+    ``model`` is driven by ``spectrum`` at ``speed_m_s`` [m/s]; outputs are the carbody
+    ``points`` {name: ξ [m]} and the ``equipment`` units (as in
+    :func:`coupling.frf.frequency_response`), over the wavelength band ``lam_band`` [m].
 
     The frequency band is v/λ_max … v/λ_min of the wavelength band (default: the spectrum's
     validity band); ``f_hz`` overrides the grid (values outside the band get zero input).
@@ -99,7 +103,8 @@ SPERLING_M_S2 = 3.57  # 0.896 (cm/s²) · 100^0.3, for amplitudes in m/s²
 
 
 def sperling_correction(f_hz, direction="vertical"):
-    """GB 5599 frequency correction F(f) (dimensionless); zero below 0.5 Hz (undefined there)."""
+    """GB 5599 frequency correction F(f) at ``f_hz`` [Hz] for ``direction`` "vertical" or
+    "lateral" (dimensionless); zero below 0.5 Hz (undefined there)."""
     f = np.asarray(f_hz, dtype=float)
     if direction == "vertical":
         out = np.where(f < 5.9, 0.325 * f**2, np.where(f <= 20.0, 400.0 / np.maximum(f, 1e-12) ** 2, 1.0))
@@ -111,7 +116,8 @@ def sperling_correction(f_hz, direction="vertical"):
 
 
 def sperling_tone(amplitude_m_s2, f_hz, direction="vertical"):
-    """W = 3.57 (A³ F(f)/f)^0.1 for a harmonic of peak amplitude A [m/s²] at f [Hz]."""
+    """W = 3.57 (A³ F(f)/f)^0.1 for a harmonic of peak amplitude ``amplitude_m_s2`` A [m/s²] at
+    ``f_hz`` [Hz], ``direction`` "vertical" or "lateral"."""
     a = np.asarray(amplitude_m_s2, dtype=float)
     f = np.asarray(f_hz, dtype=float)
     return SPERLING_M_S2 * (a**3 * sperling_correction(f, direction) / f) ** 0.1
@@ -150,6 +156,7 @@ def sperling_line_sum(
         index for broadband input (~+6 %).
     band : (float, float)
         Lines counted [Hz] (0.5–40 Hz).
+    direction : {"vertical", "lateral"}
     """
     a = np.asarray(a, dtype=float)
     fs = positive("fs", fs, "Hz")
@@ -183,7 +190,8 @@ def sperling_line_sum(
 
 
 def sperling_weighting(f_hz, direction="vertical"):
-    """|B(f)|: the rational Sperling weighting (vertical B_s, lateral 1.25 B_s)."""
+    """|B(f)| at ``f_hz`` [Hz]: the rational Sperling weighting (``direction`` "vertical": B_s,
+    "lateral": 1.25 B_s)."""
     f = np.asarray(f_hz, dtype=float)
     b = 0.588 * np.sqrt(
         (1.911 * f**2 + (0.25 * f**2) ** 2) / ((1 - 0.277 * f**2) ** 2 + (1.563 * f - 0.0368 * f**3) ** 2)
@@ -210,7 +218,7 @@ def _sperling_filter_coeffs(fs, direction):
 def sperling_filter(a, fs, direction="vertical", skip=0) -> float:
     """Sperling Wz by the time-domain weighting filter: 4.42 (a_w,rms)^0.3 [a in m/s²].
 
-    ``skip`` leading samples are filtered but left out of the RMS (the filter's own start-up).
+    ``a`` sampled at ``fs`` [Hz], ``direction`` "vertical" or "lateral"; ``skip`` leading samples are filtered but left out of the RMS (the filter's own start-up).
     """
     from scipy.signal import lfilter
 
@@ -221,7 +229,8 @@ def sperling_filter(a, fs, direction="vertical", skip=0) -> float:
 
 
 def sperling_from_psd(f_hz, psd_m2_s4_hz, direction="vertical") -> float:
-    """Sperling Wz (filter form) from a one-sided PSD [(m/s²)²/Hz]: (2 ∫ G B² df)^0.15, cm/s²."""
+    """Sperling Wz (filter form) from a one-sided PSD ``psd_m2_s4_hz`` [(m/s²)²/Hz] at ``f_hz``
+    [Hz]: (2 ∫ G B² df)^0.15 with G in (cm/s²)²/Hz; ``direction`` "vertical" or "lateral"."""
     f = np.asarray(f_hz, dtype=float)
     g_cm = np.asarray(psd_m2_s4_hz) * 1e4
     return float((2 * np.trapezoid(g_cm * sperling_weighting(f, direction) ** 2, f)) ** 0.15)
@@ -280,8 +289,9 @@ def iso_weighting(name: str, f_hz, *, wb_variant: str = "iso8041"):
 
 
 def weighted_signal(a, fs, name, *, wb_variant="iso8041"):
-    """Apply an ISO weighting to a signal [m/s²] in the frequency domain (the exact analog
-    response, zero-padded FFT; no digital-filter warping)."""
+    """Apply the ISO weighting ``name`` (with ``wb_variant`` for Wb) to a signal ``a`` [m/s²]
+    sampled at ``fs`` [Hz], in the frequency domain (the exact analog response, zero-padded
+    FFT; no digital-filter warping)."""
     a = np.asarray(a, dtype=float)
     fs = positive("fs", fs, "Hz")
     n = int(2 ** np.ceil(np.log2(2 * a.size)))
@@ -295,8 +305,9 @@ def weighted_signal(a, fs, name, *, wb_variant="iso8041"):
 def en12299_nmv(fs, az=None, ax=None, ay=None, *, wb_variant="iso8041", block_s=5.0) -> float:
     """EN 12299 mean comfort N_MV = 6 √(a_XP95² + a_YP95² + a_ZP95²) [a in m/s²].
 
-    Each a_·P95 is the 95th percentile of the ``block_s`` RMS values of the Wd (x, y) or Wb (z)
-    weighted floor acceleration; a missing direction counts as zero.
+    Each a_·P95 is the 95th percentile of the ``block_s`` RMS values of the Wd (``ax``, ``ay``)
+    or Wb (``az``, variant ``wb_variant``) weighted floor acceleration [m/s²] sampled at ``fs``
+    [Hz]; a missing direction counts as zero.
     """
     fs = positive("fs", fs, "Hz")
     total = 0.0

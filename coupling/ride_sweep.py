@@ -109,6 +109,8 @@ def ride_sweep(
         Wavelength band [m] (default: the spectrum's validity band).
     points : dict of str to float, optional
         Carbody outputs; default the centre and above each bogie.
+    progress : bool
+        Show a progress bar.
     """
     if not schemes:
         raise ValueError("no mount schemes given")

@@ -171,6 +171,8 @@ def simulate(
     settle : float, optional
         Lead-in [s] simulated and discarded so that the start-up transient has decayed; default
         five time constants of the slowest mode, 5/min(−Re λ).
+    points, equipment
+        Outputs, as in :class:`TimeSolver`.
     """
     from .track import wheelset_inputs
 

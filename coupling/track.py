@@ -294,6 +294,17 @@ def synthesize_cosines(
 
     z(x) = Σ √(2 S_Ω(Ω_k) ΔΩ) cos(Ω_k x + φ_k), with Ω_k uniform in log over the band and
     jittered inside its bin so that the realisation does not repeat.
+
+    Parameters
+    ----------
+    spectrum : TrackSpectrum
+    length, dx : float
+        Profile length and spacing [m].
+    lam_band : (float, float), optional
+        Wavelength band [m] (default: the validity band).
+    n_lines : int
+        Number of cosines.
+    seed : int or numpy.random.Generator
     """
     length = positive("length", length, "m")
     dx = positive("dx", dx, "m")
@@ -313,7 +324,8 @@ def synthesize_cosines(
 
 
 def load_profile_csv(path, *, max_gap_factor=1.5) -> Profile:
-    """Read a measured profile: CSV with columns distance [m], elevation [m] (a header is allowed).
+    """Read a measured profile from ``path``: CSV with columns distance [m], elevation [m]
+    (a header is allowed).
 
     The samples must be finite, strictly increasing in distance and evenly spaced (a spacing
     above ``max_gap_factor`` × the median is a gap and an error); the profile is resampled
@@ -357,7 +369,8 @@ def load_profile_csv(path, *, max_gap_factor=1.5) -> Profile:
 
 
 def wheelset_inputs(profile: Profile, wheelset_xi, speed_m_s, t) -> np.ndarray:
-    """Displacements [m] of the four wheelsets at times ``t`` [s], shape (4, n_t).
+    """Displacements [m] of the wheelsets at ``wheelset_xi`` [m] on ``profile`` at times ``t``
+    [s] and speed ``speed_m_s`` [m/s], shape (n_wheelsets, n_t).
 
     Wheelset k (at ξ_k, the leading one first) passes position x_k(t) = v t + (ξ_k − ξ_rear):
     every wheelset sees the same profile, the trailing ones τ_k = (ξ_1 − ξ_k)/v later, and the

@@ -216,8 +216,8 @@ class BeamModel:
 
 
 def element_coordinates(nodes, x, length):
-    """Positions ``x`` [m] (checked to lie on the beam) with their element index e, element
-    length h [m] and local coordinate s ∈ [0, 1]."""
+    """Positions ``x`` [m] (checked to lie on a beam of ``length`` [m]) with their element index e
+    among the sorted ``nodes`` [m], element length h [m] and local coordinate s ∈ [0, 1]."""
     x = np.atleast_1d(np.asarray(x, dtype=float))
     L = length
     if np.any(~np.isfinite(x)) or np.any(x < -1e-12 * L) or np.any(x > L * (1 + 1e-12)):

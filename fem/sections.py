@@ -87,7 +87,8 @@ class Section:
 
 
 def box_section(width, height, thickness) -> Section:
-    """Rectangular tube: floor, right side wall, roof, left side wall (mid-line dimensions, m)."""
+    """Rectangular tube of mid-line ``width`` and ``height`` [m] and wall ``thickness`` [m]:
+    floor, right side wall, roof, left side wall."""
     _check_positive("section width", width, "m")
     _check_positive("section height", height, "m")
     w = width / 2
@@ -96,7 +97,7 @@ def box_section(width, height, thickness) -> Section:
 
 def car_section(width, height, side_height, roof_width, thickness) -> Section:
     """Car-shaped tube: floor, side walls up to ``side_height``, cant rails sloping in to a roof of
-    ``roof_width`` at ``height`` (mid-line dimensions, m)."""
+    ``roof_width`` at ``height`` (mid-line dimensions, m), walls of ``thickness`` [m]."""
     for name, v in (
         ("width", width),
         ("height", height),

@@ -431,8 +431,9 @@ def assemble_shell_mesh(mesh, wall: Wall, *, mass=None) -> ShellModel:
 
 
 def shell_mesh(model: ShellModel, vectors=None, names=None):
-    """A ``meshio.Mesh`` of the shell's panels (quads through the Q9 corner nodes), with one
-    point-data vector field (Ux, Uy, Uz) per column of ``vectors`` (n_dofs, n) if given."""
+    """A ``meshio.Mesh`` of the ``model``'s panels (quads through the Q9 corner nodes), with one
+    point-data vector field (Ux, Uy, Uz) per column of ``vectors`` (n_dofs, n) if given, named
+    by ``names`` (default ``mode_1``, …)."""
     import meshio
 
     quads = []
@@ -449,7 +450,8 @@ def shell_mesh(model: ShellModel, vectors=None, names=None):
 
 
 def assemble_plate(a, b, mesh_size, wall: Wall, density: float):
-    """A flat rectangular plate [0, a] × [0, b] in the x–y plane with the shell element, for
+    """A flat rectangular plate [0, a] × [0, b] [m] in the x–y plane with the shell element and
+    elements of about ``mesh_size`` [m], ``wall`` properties and ``density`` [kg/m³], for
     verification. Returns (K, M, nodes, boundary nodes) on 6 DOFs per node."""
     _check_positive("plate a", a, "m")
     _check_positive("plate b", b, "m")
@@ -478,7 +480,9 @@ def panel_matrices_generic(mesh, wall: Wall, density: float):
     """Reference assembly of one panel through scikit-fem's generic vector path: one
     ``ElementVector(ElementQuad2(), 6)`` form for membrane, bending and drilling (3×3 points) and
     one for transverse shear (2×2). Same physics as the fast path; used to check it and to
-    measure what the fast path saves. Returns (K, M) in the fast path's field-major order."""
+    measure what the fast path saves. ``mesh`` is the panel's ``MeshQuad``, ``wall`` and
+    ``density`` [kg/m³] as for the fast path. Returns (K, M, n_scalar_dofs) in the fast path's
+    field-major order."""
     from skfem import ElementVector
 
     E_, nu, t = wall.youngs_modulus, wall.poisson_ratio, wall.thickness

@@ -51,7 +51,9 @@ class TimoshenkoSegment(BeamSegment):
 def timoshenko_uniform(
     length, bending_stiffness, shear_stiffness, mass_per_length, rotary_inertia, lumped_masses=()
 ):
-    """A uniform Timoshenko :class:`~fem.beam.Beam` (EI [N m²], κGA [N], ρA [kg/m], ρI [kg m])."""
+    """A uniform Timoshenko :class:`~fem.beam.Beam` of ``length`` [m]: ``bending_stiffness`` EI
+    [N m²], ``shear_stiffness`` κGA [N], ``mass_per_length`` ρA [kg/m], ``rotary_inertia`` ρI
+    [kg m] and optional ``lumped_masses``."""
     _check_positive("length", length, "m")
     seg = TimoshenkoSegment(
         0.0, float(length), bending_stiffness, mass_per_length, shear_stiffness, rotary_inertia

@@ -38,7 +38,8 @@ def mac(a, b) -> np.ndarray:
 
 
 def beam_bending_shapes(x, length, n=3) -> np.ndarray:
-    """Free–free Euler–Bernoulli bending shapes Y_1..Y_n at positions x [m] in [0, L], (len(x), n)."""
+    """Free–free Euler–Bernoulli bending shapes Y_1..Y_n at positions ``x`` [m] in [0, ``length``],
+    shape (len(x), n)."""
     s = np.clip(np.asarray(x, dtype=float) / length, 0, 1)
     return np.column_stack([_shape_and_slope(b, s)[0] for b in free_free_roots(n)])
 
@@ -130,6 +131,10 @@ def identify_modes(
     f_hz : ndarray, shape (n_modes,)
     length : float
         Carbody length [m].
+    n_shapes : int
+        Beam bending shapes used for the MAC.
+    station_tol : float
+        Nodes whose x agree to ``station_tol``·L form one station.
     """
     nodes = np.asarray(nodes, dtype=float)
     V = np.asarray(vectors)

@@ -78,7 +78,7 @@ def save_modal_basis(basis: ModalBasis, path) -> Path:
 
 
 def load_modal_basis(path) -> ModalBasis:
-    """Read a basis written by :func:`save_modal_basis`."""
+    """Read a basis written by :func:`save_modal_basis` from ``path``."""
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"modal-data file {path} does not exist")
@@ -105,7 +105,7 @@ def load_modal_basis(path) -> ModalBasis:
 
 
 def export_vtu(basis: ModalBasis, path) -> Path:
-    """Write the mode shapes along the carbody axis as a VTU polyline.
+    """Write the mode shapes of ``basis`` along the carbody axis as a VTU polyline at ``path``.
 
     Points are (ξ, 0, 0) [m]; each mode is a point-data vector (0, 0, φ) named
     ``mode_<n>_<label>_<f>Hz``, so a viewer can warp by it.
@@ -124,7 +124,7 @@ def export_vtu(basis: ModalBasis, path) -> Path:
 
 
 def export_uff(basis: ModalBasis, path) -> Path:
-    """Write the mode shapes as UFF: dataset 15 (stations as nodes (ξ, 0, 0) [m]) and one
+    """Write the mode shapes of ``basis`` to ``path`` as UFF: dataset 15 (stations as nodes (ξ, 0, 0) [m]) and one
     dataset 55 per mode (real normal mode, z displacement), through pyuff."""
     import pyuff
 

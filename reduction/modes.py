@@ -124,15 +124,16 @@ def solve_free_free(
 
 
 def symmetry_index(w_plus: np.ndarray, w_minus: np.ndarray) -> np.ndarray:
-    """Σ w(ξ) w(−ξ) / Σ w², per column: +1 for symmetric, −1 for antisymmetric shapes."""
+    """Σ w(ξ) w(−ξ) / Σ w² per column, from shapes ``w_plus`` at ξ and ``w_minus`` at −ξ: +1 for
+    symmetric, −1 for antisymmetric shapes."""
     num = np.sum(w_plus * w_minus, axis=0)
     den = np.sum(w_plus**2, axis=0)
     return num / np.where(den > 0, den, 1.0)
 
 
 def sign_rule(values_centre, values_lead, sym_index) -> np.ndarray:
-    """Sign (+1/−1) per mode that makes symmetric modes positive at the centre and the others
-    positive at the leading end."""
+    """Sign (+1/−1) per mode that makes symmetric modes (``sym_index`` > 0) positive at the
+    centre (``values_centre``) and the others positive at the leading end (``values_lead``)."""
     ref = np.where(np.asarray(sym_index) > 0, values_centre, values_lead)
     return np.where(ref < 0, -1.0, 1.0)
 

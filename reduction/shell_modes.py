@@ -25,7 +25,8 @@ class ShellModes:
 
 
 def solve_shell(model, n_elastic=20, *, solver="auto") -> ShellModes:
-    """Lowest ``n_elastic`` elastic modes (exactly 6 rigid ones are required) and their labels."""
+    """Lowest ``n_elastic`` elastic modes of the shell ``model`` (exactly 6 rigid ones are
+    required) and their labels; ``solver`` as in :func:`reduction.modes.solve_free_free`."""
     import time
 
     t0 = time.perf_counter()
@@ -55,6 +56,8 @@ def shell_modal_basis(
         Elastic mode indices to keep (e.g. local floor modes as well); default every mode
         labelled ``VERT-BEND-n``. Without one, the carbody has no vertical bending mode and
         this is an error that lists the ranked candidates.
+    damping_ratio : float
+        Modal damping of the kept modes [-].
     """
     ident = modes.identification
     L = model.length

@@ -103,6 +103,7 @@ class PardisoFactor:
 
 
 def pardiso_available() -> bool:
+    """True where pypardiso and its MKL library load."""
     try:
         from pypardiso import PyPardisoSolver
 
@@ -113,8 +114,8 @@ def pardiso_available() -> bool:
 
 
 def factorize(A, method: str = "auto"):
-    """Factor a symmetric positive definite sparse matrix: ``"pardiso"``, ``"superlu"`` or
-    ``"auto"`` (PARDISO where available). Returns an object with ``solve(b)`` and ``name``."""
+    """Factor a symmetric positive definite sparse matrix ``A`` with ``method`` ``"pardiso"``,
+    ``"superlu"`` or ``"auto"`` (PARDISO where available). Returns an object with ``solve(b)`` and ``name``."""
     if method not in ("auto", "pardiso", "superlu"):
         raise ValueError(f"solver must be 'auto', 'pardiso' or 'superlu', got {method!r}")
     if method == "superlu" or (method == "auto" and not pardiso_available()):
