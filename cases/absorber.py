@@ -37,20 +37,28 @@ def hinf_table(mus=HINF_MUS) -> list[dict]:
     return rows
 
 
+def frf_peaks(frf, outputs) -> dict:
+    """``{key: {"peak_hz", "peak"}}`` of a FrequencyResponse for ``outputs`` {key: (output name, band [Hz])}."""
+    out = {}
+    for key, (name, band) in outputs.items():
+        p = frf.peak(name, band)
+        out[key] = {"peak_hz": p.f_hz, "peak": p.value}
+    return out
+
+
 def vehicle_peaks(vehicle: Vehicle, equipment: str, mount, speed_m_s, f_hz) -> dict:
     """Acceleration FRF peaks [(m/s²)/m] at a speed: carbody centre and equipment in 4–20 Hz,
     and the carbody centre in the bending band ``TUNING_BAND``·f_r of the target mode."""
     frf = frequency_response(assemble(vehicle.with_mount(mount, equipment)), f_hz, speed_m_s=speed_m_s)
     f_r = D.mass_ratio(vehicle, equipment).omega_r / (2 * np.pi)
-    out = {}
-    for key, name, band in (
-        ("carbody_centre", "carbody_centre", PEAK_BAND_HZ),
-        ("equipment", equipment, PEAK_BAND_HZ),
-        ("carbody_centre_bending_band", "carbody_centre", tuple(TUNING_BAND * f_r)),
-    ):
-        p = frf.peak(name, band)
-        out[key] = {"peak_hz": p.f_hz, "peak": p.value}
-    return out
+    return frf_peaks(
+        frf,
+        {
+            "carbody_centre": ("carbody_centre", PEAK_BAND_HZ),
+            "equipment": (equipment, PEAK_BAND_HZ),
+            "carbody_centre_bending_band": ("carbody_centre", tuple(TUNING_BAND * f_r)),
+        },
+    )
 
 
 def _per_mount(mount, n) -> dict:

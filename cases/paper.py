@@ -84,11 +84,9 @@ def frf_at_speed(case: VehicleCase, speed_kmh: float, f_hz=F_HZ) -> FrequencyRes
 
 
 def _peaks_300(frf: FrequencyResponse, equipment: str) -> dict:
-    out = {}
-    for key, name in (("carbody_centre", "carbody_centre"), ("equipment", equipment)):
-        p = frf.peak(name, PEAK_BAND_HZ)
-        out[key] = {"peak_hz": p.f_hz, "peak": p.value}
-    return out
+    return absorber.frf_peaks(
+        frf, {"carbody_centre": ("carbody_centre", PEAK_BAND_HZ), "equipment": (equipment, PEAK_BAND_HZ)}
+    )
 
 
 def reproduce(out_dir="out/paper", case=DEFAULT_CASE, others=OTHER_CASES, progress=True) -> dict:

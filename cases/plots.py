@@ -51,6 +51,16 @@ def frf_at_speed(frfs, output, path, speed_kmh, filters=None):
     _save(fig, path)
 
 
+def _finish_lambda(fig, ax, title, path):
+    """Labels, grid and legend of a single-mode |X/X_st| against λ plot, then save."""
+    ax.set_xlabel("λ = ω/ω_r")
+    ax.set_ylabel("|X / X_st|")
+    ax.set_title(title, fontsize=9)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    _save(fig, path)
+
+
 def _lam():
     import numpy as np
 
@@ -120,12 +130,7 @@ def fixed_point_curves(mu, gamma, alpha, path, title):
     for lab, x, y in zip("PQR", lp, hp, strict=False):
         ax.annotate(lab, (x, y), textcoords="offset points", xytext=(0, 6), ha="center")
     ax.set_ylim(0, min(30, 3 * hp.max()))
-    ax.set_xlabel("λ = ω/ω_r")
-    ax.set_ylabel("|X / X_st|")
-    ax.set_title(title, fontsize=9)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    _save(fig, path)
+    _finish_lambda(fig, ax, title, path)
 
 
 def design_curves(mu, designs, path, title):
@@ -142,12 +147,7 @@ def design_curves(mu, designs, path, title):
             np.abs(dva.amplification(lam, mu, d.gamma, d.zeta, d.alpha)),
             label=f"{label}: peak {d.peak:.3f}",
         )
-    ax.set_xlabel("λ = ω/ω_r")
-    ax.set_ylabel("|X / X_st|")
-    ax.set_title(title, fontsize=9)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    _save(fig, path)
+    _finish_lambda(fig, ax, title, path)
 
 
 def fig11(opt, path):
