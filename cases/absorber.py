@@ -61,13 +61,6 @@ def vehicle_peaks(vehicle: Vehicle, equipment: str, mount, speed_m_s, f_hz) -> d
     )
 
 
-def _per_mount(mount, n) -> dict:
-    if not isinstance(mount, KelvinVoigt | ThreeElement):
-        return {}
-    d = {"k_n_per_m": mount.k / n, "c_ns_per_m": mount.c / n}
-    if isinstance(mount, ThreeElement):
-        d["kb_n_per_m"] = mount.kb / n
-    return d
 
 
 @dataclass(frozen=True)
@@ -129,7 +122,7 @@ def table3(vehicle: Vehicle, equipment: str, speed_m_s: float, f_hz, tune=True) 
                 f"({t.n_evaluations} evaluations)",
             }
     for s in schemes.values():
-        s["per_mount"] = _per_mount(s["mount"], n)
+        s["per_mount"] = s["mount"].values(n)
         s["peaks"] = vehicle_peaks(vehicle, equipment, s["mount"], speed_m_s, f_hz)
     return Table3(schemes, D.mass_ratio(vehicle, equipment), n)
 
@@ -216,7 +209,7 @@ def design_rows(vehicle: Vehicle, equipment: str, method: str, speed_m_s=None, r
     m_abs = mr.reduced_mass if refined else unit.mass
     for name, (mount, design, how) in mounts.items():
         peaks = vehicle_peaks(vehicle, equipment, mount, speed_m_s, f_hz)
-        row = {"scheme": name, "method": how, **_per_mount(mount, unit.n_mounts)}
+        row = {"scheme": name, "method": how, **mount.values(unit.n_mounts)}
         if isinstance(mount, KelvinVoigt | ThreeElement):
             wa = np.sqrt(mount.k / m_abs)
             row["gamma"] = wa / mr.omega_r

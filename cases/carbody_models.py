@@ -23,42 +23,35 @@ MODELS = ("analytical", "eb", "timoshenko", "shell")
 
 
 def section_of(case: VehicleCase):
-    """(Section, table) from the file's ``[carbody.section]``."""
-    cb = case.raw["carbody"]
-    if "section" not in cb:
+    """(Section, SectionSpec) from the file's ``[carbody.section]``."""
+    s = case.spec.carbody.section
+    if s is None:
         raise ValueError(f"{case.path}: the Timoshenko and shell models need a [carbody.section] table")
-    s = cb["section"]
-    try:
-        t = float(s["wall_thickness_m"])
-        if s.get("shape", "box") == "box":
-            sec = box_section(float(s["width_m"]), float(s["height_m"]), t)
-        elif s["shape"] == "car":
-            sec = car_section(
-                float(s["width_m"]),
-                float(s["height_m"]),
-                float(s["side_height_m"]),
-                float(s["roof_width_m"]),
-                t,
-            )
-        else:
-            raise ValueError(f"carbody.section.shape = {s['shape']!r}; expected 'box' or 'car'")
-    except KeyError as exc:
-        raise ValueError(f"{case.path}: missing field carbody.section.{exc.args[0]}") from None
+    if s.shape == "box":
+        sec = box_section(s.width_m, s.height_m, s.wall_thickness_m)
+    else:
+        sec = car_section(s.width_m, s.height_m, s.side_height_m, s.roof_width_m, s.wall_thickness_m)
     return sec, s
 
 
 def beam_data(case: VehicleCase) -> dict:
-    cb = case.raw["carbody"]
-    L, m, EI = float(cb["length_m"]), float(cb["mass_kg"]), float(cb["bending_stiffness_n_m2"])
-    return {"length": L, "mass": m, "EI": EI, "zeta": float(cb.get("structural_damping_ratio", 0.02))}
+    """Length [m], mass [kg], EI [N m²] and modal damping ratio of the file's carbody."""
+    cb = case.spec.carbody
+    return {
+        "length": cb.length_m,
+        "mass": cb.mass_kg,
+        "EI": cb.bending_stiffness_n_m2,
+        "zeta": cb.structural_damping_ratio,
+    }
 
 
 def timoshenko_beam(case: VehicleCase) -> Beam:
+    """The file's carbody as a uniform Timoshenko beam with its section's shear area."""
     d = beam_data(case)
     sec, s = section_of(case)
     p = sec.properties()
     E = d["EI"] / p["second_moment_m4"]
-    G = E / (2 * (1 + float(s.get("poisson_ratio", 0.3))))
+    G = E / (2 * (1 + s.poisson_ratio))
     rho_a = d["mass"] / d["length"]
     return timoshenko_uniform(
         d["length"], d["EI"], G * p["shear_area_m2"], rho_a, rho_a * p["second_moment_m4"] / p["area_m2"]
@@ -66,13 +59,12 @@ def timoshenko_beam(case: VehicleCase) -> Beam:
 
 
 def shell_carbody(case: VehicleCase) -> ShellCarbody:
+    """The file's carbody as a facet-shell tube with equivalent walls."""
     d = beam_data(case)
     sec, s = section_of(case)
     E = d["EI"] / sec.properties()["second_moment_m4"]
-    wall = Wall(
-        sec.thickness, E, float(s.get("poisson_ratio", 0.3)), float(s.get("wall_bending_factor", 1.0))
-    )
-    return ShellCarbody(d["length"], sec, wall, mass=d["mass"], end_walls=bool(s.get("end_walls", False)))
+    wall = Wall(sec.thickness, E, s.poisson_ratio, s.wall_bending_factor)
+    return ShellCarbody(d["length"], sec, wall, mass=d["mass"], end_walls=s.end_walls)
 
 
 def carbody_modes(

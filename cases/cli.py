@@ -140,10 +140,10 @@ def _cmd_design(args) -> int:
         f"{'scheme':<15} {'k [kN/m]':>9} {'kb [kN/m]':>10} {'c [kNs/m]':>10} {'gamma':>7} {'zeta':>7} {'carbody':>9} {'equipment':>10}"
     )
     for r in rows:
-        kb = r.get("kb_n_per_m")
+        kb = r.get("kb_per_mount_n_per_m")
         print(
-            f"{r['scheme']:<15} {r.get('k_n_per_m', float('nan')) / 1e3:>9.1f} "
-            f"{'-' if kb is None else f'{kb / 1e3:.1f}':>10} {r.get('c_ns_per_m', float('nan')) / 1e3:>10.2f} "
+            f"{r['scheme']:<15} {r.get('k_per_mount_n_per_m', float('nan')) / 1e3:>9.1f} "
+            f"{'-' if kb is None else f'{kb / 1e3:.1f}':>10} {r.get('c_per_mount_ns_per_m', float('nan')) / 1e3:>10.2f} "
             f"{r.get('gamma', float('nan')):>7.4f} {r.get('zeta', float('nan')):>7.4f} "
             f"{r['carbody_centre_peak']:>9.1f} {r['carbody_centre_bending_band_peak']:>9.1f} {r['equipment_peak']:>10.1f}"
         )

@@ -44,3 +44,59 @@ def write_json(path, data) -> Path:
 
 def write_text(path, text: str) -> Path:
     return atomic_write(Path(path), lambda tmp: Path(tmp).write_text(text))
+
+
+MARKER = ".carbody-output"
+
+
+class OutputFolder:
+    """Results of one command written to a temporary folder and renamed into place on success.
+
+    An interrupted or failed run leaves the previous outputs as they were, never a mix of old
+    and new files. Policy: ``--out DIR`` must be new, empty, or a folder an earlier carbody run
+    wrote (it holds a ``.carbody-output`` marker); such a folder is replaced as a whole. Any
+    other folder is refused, so that no file of the user's is deleted.
+
+    Parameters
+    ----------
+    out : path
+        The final output folder.
+    """
+
+    def __init__(self, out):
+        self.out = Path(out)
+        if self.out.exists() and not self.out.is_dir():
+            raise ValueError(f"--out {self.out}: is a file, not a folder")
+        if self.out.is_dir() and any(self.out.iterdir()) and not (self.out / MARKER).is_file():
+            raise ValueError(
+                f"--out {self.out}: the folder holds files that carbody did not write; "
+                "choose a new or empty folder (a folder of an earlier carbody run is replaced)"
+            )
+        self.tmp = None
+
+    def __enter__(self) -> Path:
+        import tempfile
+
+        parent = self.out.resolve().parent
+        try:
+            parent.mkdir(parents=True, exist_ok=True)
+            self.tmp = Path(tempfile.mkdtemp(prefix=f".{self.out.name}.", dir=parent))
+        except OSError as exc:
+            raise ValueError(f"--out {self.out}: cannot write there ({exc.strerror})") from None
+        return self.tmp
+
+    def __exit__(self, kind, exc, tb):
+        import shutil
+
+        if kind is not None:
+            shutil.rmtree(self.tmp, ignore_errors=True)
+            return False
+        (self.tmp / MARKER).write_text("written by carbody; the folder is replaced by the next run\n")
+        old = None
+        if self.out.exists():
+            old = self.tmp.with_name(self.tmp.name + ".old")
+            self.out.rename(old)
+        self.tmp.rename(self.out)
+        if old is not None:
+            shutil.rmtree(old, ignore_errors=True)
+        return False

@@ -100,11 +100,11 @@ def reproduce(out_dir="out/paper", case=DEFAULT_CASE, others=OTHER_CASES, progre
         steps.update()
         figs2[c.name] = fig2(c)
         steps.update()
-        frfs[c.name] = frf_at_speed(c, c.paper.get("speed_kmh", 300.0))
+        frfs[c.name] = frf_at_speed(c, c.paper.speed_kmh)
         steps.update()
     default = cases[next(iter(cases))]
     v = default.vehicle
-    speed_kmh = float(default.paper.get("speed_kmh", 300.0))
+    speed_kmh = default.paper.speed_kmh
     V = speed_m_s(speed_kmh)
     filt = filter_frequencies(V, v.bogie_half_distance, v.half_wheelbase)
     modes = damped_modes(assemble(v))
@@ -199,7 +199,7 @@ def reproduce(out_dir="out/paper", case=DEFAULT_CASE, others=OTHER_CASES, progre
             },
             "method_agreement": sweep.method_agreement,
         },
-        "paper_stated": dict(default.paper),
+        "paper_stated": default.paper.model_dump(exclude_none=True),
         "cases": {n: {"description": c.description, "file": c.path.name} for n, c in cases.items()},
     }
     steps.update()

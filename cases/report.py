@@ -170,7 +170,7 @@ def dva_section(summary: dict) -> list[str]:
         red = s["reduction_pct"]["equipment"]
         paper = PAPER_REDUCTION.get(key)
         lines.append(
-            f"| {text} | {_f(s.get('k_n_per_m'))} | {_f(s.get('kb_n_per_m'))} | {_f(s.get('c_ns_per_m'), fmt='.2f')} "
+            f"| {text} | {_f(s.get('k_per_mount_n_per_m'))} | {_f(s.get('kb_per_mount_n_per_m'))} | {_f(s.get('c_per_mount_ns_per_m'), fmt='.2f')} "
             f"| {pk['carbody_centre']['peak']:.1f} | {pk['carbody_centre_bending_band']['peak']:.1f} "
             f"| {pk['equipment']['peak']:.1f} | {red:.1f} % | {'–' if paper is None else f'{paper} %'} |"
         )

@@ -37,13 +37,15 @@ import itertools
 import json
 import os
 import time
-import tomllib
 import traceback
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
+#: Version of what a case computes and writes; part of every case id, so that rows written by
+#: an earlier version are computed again instead of being resumed.
+RESULT_FORMAT = 2
 AXES = {
     "speed_kmh": "vehicle speed [km/h]",
     "seed": "random seed of the track profile",
@@ -54,23 +56,15 @@ AXES = {
     "n_elements": "FE elements of the carbody beam (uses FE modes, cached)",
     "duration_s": "record length [s]",
 }
-OUTPUTS = ("rms", "rms_psd", "sperling", "sperling_line_sum", "frf_peak", "modal_frequencies")
-DEFAULTS = {
-    "speed_kmh": 300.0,
-    "seed": 1,
-    "mount": "original",
-    "track": "fra5",
-    "duration_s": 60.0,
-    "dt_s": 1e-3,
-    "modes": "file",  # "file" (as the vehicle file says) or "fem"
-    "n_elements": 32,
-    "n_modes": None,
-}
 
 
 @dataclass(frozen=True)
 class Study:
-    """A parsed study file (plain data, picklable)."""
+    """A parsed study file (plain data, picklable).
+
+    ``fingerprint`` is a hash of everything a case's result depends on besides its axis values:
+    the resolved vehicle file, the settings, the outputs and points, and :data:`RESULT_FORMAT`.
+    """
 
     name: str
     vehicle: str
@@ -80,6 +74,7 @@ class Study:
     points: tuple
     plots: tuple = ()
     path: str = ""
+    fingerprint: str = ""
 
     def cases(self) -> list[dict]:
         """Every combination of the axis values, in axis order, each with its ``case_id``."""
@@ -87,85 +82,103 @@ class Study:
         out = []
         for values in itertools.product(*(self.axes[n] for n in names)):
             params = dict(zip(names, values, strict=True))
-            out.append({"case_id": case_id(params), **params})
+            out.append({"case_id": case_id(params, self.fingerprint), **params})
         return out
 
 
-def case_id(params: dict) -> str:
-    """Stable 12-hex-digit id of a case's parameters (independent of axis order)."""
-    text = json.dumps(params, sort_keys=True, default=str)
+def case_id(params: dict, fingerprint: str = "") -> str:
+    """Stable 12-hex-digit id of a case: its parameters (in any order) and the study fingerprint."""
+    text = json.dumps({"params": params, "study": fingerprint}, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()[:12]
 
 
-def _axis_values(name, spec, path):
-    if isinstance(spec, dict):
-        try:
-            start, stop, step = float(spec["start"]), float(spec["stop"]), float(spec["step"])
-        except (KeyError, TypeError, ValueError):
-            raise ValueError(f"{path}: axes.{name} must be a list or {{start, stop, step}}") from None
-        if step <= 0 or stop < start:
-            raise ValueError(f"{path}: axes.{name} needs step > 0 and stop >= start, got {spec}")
-        return [round(float(v), 9) for v in np.arange(start, stop + 1e-9 * max(1.0, abs(stop)), step)]
-    if not isinstance(spec, list) or not spec:
-        raise ValueError(f"{path}: axes.{name} must be a non-empty list or {{start, stop, step}}")
-    return list(spec)
+def _mount_schemes(case) -> list[str]:
+    from coupling import design as D
+
+    return ["original", *D.KINDS, *(f"{k}_refined" for k in D.KINDS), *case.alternatives]
+
+
+def _columns(collect, points, case) -> set:
+    """Result columns the outputs produce (for checking the plot list)."""
+    cols = set()
+    for c in collect:
+        if c == "modal_frequencies":
+            cols.add("f_vehicle_bending_hz")
+            cols.update(f"f_{lab.lower().replace('-', '_')}_hz" for lab in case.vehicle.carbody.modes.labels)
+        else:
+            cols.update(f"{c}_{p}" for p in points)
+            if c == "frf_peak":
+                cols.update(f"frf_peak_hz_{p}" for p in points)
+    return cols
+
+
+def _against_vehicle(spec, case) -> list:
+    """Problems of a study file that only its vehicle can tell: schemes, points, plot columns."""
+    from .errors import Problem
+
+    out = []
+    eq = [e.name for e in case.vehicle.equipment]
+    if not eq:
+        out.append(Problem("study.vehicle", "the vehicle has no equipment to study", spec.study.vehicle))
+    schemes = _mount_schemes(case)
+    mounts = [("settings.mount", spec.settings.mount)]
+    mounts += [(f"axes.mount[{i}]", m) for i, m in enumerate(spec.axes.mount or [])]
+    for where, m in mounts:
+        if m not in schemes:
+            out.append(Problem(where, f"unknown mount scheme; choose from {schemes}", m))
+    points = ["carbody_centre", "over_bogie_1", "over_bogie_2", *eq]
+    for i, p in enumerate(spec.outputs.points):
+        if p not in points:
+            out.append(Problem(f"outputs.points[{i}]", f"unknown output point; choose from {points}", p))
+    cols = _columns(spec.outputs.collect, spec.outputs.points, case)
+    for i, c in enumerate(spec.outputs.plot):
+        if c not in cols:
+            out.append(Problem(f"outputs.plot[{i}]", f"not a column of this study; columns are {sorted(cols)}", c))
+    return out
 
 
 def load_study(path) -> Study:
-    """Read and check a study file."""
-    path = Path(path)
-    if not path.is_file():
-        from importlib import resources
+    """Read and check a study file (a path or a shipped study name) and the vehicle it names.
 
-        shipped = resources.files("cases") / "studies" / f"{path.stem}.toml"
-        if not shipped.is_file():
-            names = sorted(
-                p.name.removesuffix(".toml") for p in (resources.files("cases") / "studies").iterdir()
-            )
-            raise FileNotFoundError(f"no study file {str(path)!r}; give a path or a shipped study {names}")
-        path = Path(str(shipped))
-    try:
-        raw = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise ValueError(f"{path}: not valid TOML: {exc}") from None
-    st = raw.get("study", {})
-    if "vehicle" not in st:
-        raise ValueError(f"{path}: missing field study.vehicle (a case name or a vehicle file)")
-    vehicle = str(st["vehicle"])
+    Raises
+    ------
+    InputError
+        Every problem of the study file at once (or of its vehicle file), before any case runs.
+    """
+    from .errors import InputError
+    from .schema import StudyFile, study_rules, validate
+    from .vehicle_file import load_vehicle, read_toml, resolve_input
+
+    path = resolve_input(path, "studies", "study file")
+    spec = validate(StudyFile, read_toml(path), path, study_rules)
+    vehicle = spec.study.vehicle
     candidate = (path.parent / vehicle).resolve()
     if candidate.is_file():
         vehicle = str(candidate)
-    axes_raw = raw.get("axes", {})
-    if not axes_raw:
-        raise ValueError(f"{path}: [axes] is empty: name at least one axis of {sorted(AXES)}")
-    axes = {}
-    for name, spec in axes_raw.items():
-        if name not in AXES:
-            raise ValueError(f"{path}: unknown axis {name!r}; axes are {sorted(AXES)}")
-        axes[name] = _axis_values(name, spec, path)
-    for name in ("speed_kmh", "duration_s", "equipment_mass_kg"):
-        for v in axes.get(name, []):
-            if not isinstance(v, int | float) or isinstance(v, bool) or v <= 0:
-                unit = {"speed_kmh": "km/h", "duration_s": "s", "equipment_mass_kg": "kg"}[name]
-                raise ValueError(f"{path}: axes.{name} must hold positive numbers of {unit}, got {v!r}")
-    settings = {**DEFAULTS, **raw.get("settings", {})}
-    unknown = set(raw.get("settings", {})) - set(DEFAULTS)
-    if unknown:
-        raise ValueError(f"{path}: unknown settings {sorted(unknown)}; known are {sorted(DEFAULTS)}")
-    out = raw.get("outputs", {})
-    collect = tuple(out.get("collect", ["rms", "sperling"]))
-    bad = [c for c in collect if c not in OUTPUTS]
-    if bad:
-        raise ValueError(f"{path}: unknown outputs {bad}; choose from {list(OUTPUTS)}")
+    case = load_vehicle(vehicle)
+    problems = _against_vehicle(spec, case)
+    if problems:
+        raise InputError(path, problems)
+    settings = spec.settings.model_dump()
+    collect, points = tuple(spec.outputs.collect), tuple(spec.outputs.points)
+    resolved = {
+        "format": RESULT_FORMAT,
+        "vehicle": case.spec.model_dump(mode="json"),
+        "settings": settings,
+        "collect": collect,
+        "points": points,
+    }
+    fingerprint = hashlib.sha256(json.dumps(resolved, sort_keys=True).encode()).hexdigest()[:16]
     return Study(
-        name=str(st.get("name", path.stem)),
+        name=spec.study.name or path.stem,
         vehicle=vehicle,
-        axes=axes,
+        axes=spec.axes.given(),
         settings=settings,
         collect=collect,
-        points=tuple(out.get("points", ["carbody_centre"])),
-        plots=tuple(out.get("plot", [])),
+        points=points,
+        plots=tuple(spec.outputs.plot),
         path=str(path),
+        fingerprint=fingerprint,
     )
 
 
@@ -185,10 +198,10 @@ def _fe_modes(case, n_elements: int, n_modes: int, cache_dir):
     from reduction import beam_modal_basis
     from reduction.cache import ModalCache
 
-    cb = case.raw["carbody"]
-    L, m, EI = float(cb["length_m"]), float(cb["mass_kg"]), float(cb["bending_stiffness_n_m2"])
-    zeta = float(cb.get("structural_damping_ratio", 0.02))
-    lb = float(case.raw["bogie"]["half_distance_m"])
+    cb = case.spec.carbody
+    L, m, EI = cb.length_m, cb.mass_kg, cb.bending_stiffness_n_m2
+    zeta = cb.structural_damping_ratio
+    lb = case.spec.bogie.half_distance_m
     params = {
         "model": "euler-bernoulli-fe",
         "length_m": L,
@@ -263,8 +276,9 @@ def run_case(study: Study, params: dict, cache_dir) -> dict:
 def _compute(study: Study, params: dict, cache_dir) -> dict:
     from coupling import assemble, damped_modes, frequency_response
     from coupling.ride import psd_response, rms, sperling_filter, sperling_line_sum
+    from coupling.ride_sweep import check_duration, ride_record, synthetic_profile
     from coupling.timedomain import TimeSolver
-    from coupling.track import synthesize_ifft, track_spectrum, wheelset_inputs
+    from coupling.track import track_spectrum
 
     s = {**study.settings, **params}
     v = _vehicle_for(study, params, cache_dir)
@@ -282,18 +296,10 @@ def _compute(study: Study, params: dict, cache_dir) -> dict:
     if {"rms", "sperling", "sperling_line_sum"} & set(study.collect):
         spectrum = track_spectrum(s["track"])
         dt, T = float(s["dt_s"]), float(s["duration_s"])
-        lo, hi = spectrum.band()
-        if T < hi / speed:
-            raise ValueError(
-                f"duration_s = {T} s is too short for the lowest input frequency {speed / hi:.3f} Hz"
-            )
-        profile = synthesize_ifft(spectrum, speed * T, dx=min(0.25, lo / 4), seed=int(s["seed"]))
-        lam = model.state_space.eigen[0]
-        n_settle = int(np.ceil(5.0 / float(np.min(-lam.real)) / dt))
-        t = np.arange(n_settle + int(np.floor(T / dt))) * dt
-        res = TimeSolver(model, dt, points=points, equipment=equipment).run(
-            wheelset_inputs(profile, v.wheelset_xi, speed, t)
-        )
+        check_duration(spectrum, speed, T)
+        profile = synthetic_profile(spectrum, speed, T, int(s["seed"]))
+        solver = TimeSolver(model, dt, points=points, equipment=equipment)
+        res, n_settle = ride_record(solver, profile, speed, T)
         for j, name in enumerate(res.names):
             a = res.acceleration[j]
             if "rms" in study.collect:

@@ -104,7 +104,7 @@ def assemble(vehicle: Vehicle) -> VehicleModel:
         dofs.append(f"{e.name} bounce")
     i_int = {}
     for e in elastic:
-        if isinstance(e.mount, ThreeElement):
+        if isinstance(e.mount, ThreeElement) and e.mount.has_maxwell_branch:
             i_int[e.name] = len(dofs)
             dofs.append(f"{e.name} damper node")
     n = len(dofs)
@@ -156,7 +156,7 @@ def assemble(vehicle: Vehicle) -> VehicleModel:
         d = a.copy()
         d[ie] -= 1.0
         mount = e.mount
-        if isinstance(mount, KelvinVoigt):
+        if isinstance(mount, KelvinVoigt) or (isinstance(mount, ThreeElement) and not mount.has_maxwell_branch):
             element(d, mount.k, mount.c)
         elif isinstance(mount, ThreeElement):
             element(d, mount.k, 0.0)

@@ -88,10 +88,10 @@ def single_mode_design(mu, kind: str, method: str) -> dva.Design:
 def mount_from_design(design: dva.Design, absorber_mass: float, omega_r: float):
     """KelvinVoigt or ThreeElement (totals) from a dimensionless design (eq. 64), for the
     ``absorber_mass`` [kg] and the target mode's ``omega_r`` [rad/s]."""
-    v = design.mount_values(absorber_mass, omega_r, n_mounts=1)
+    v = design.mount_values(absorber_mass, omega_r)
     if design.kind == "kelvin_voigt":
-        return KelvinVoigt(v["k_n_per_m"], v["c_ns_per_m"])
-    return ThreeElement(v["k_n_per_m"], v["c_ns_per_m"], v["kb_n_per_m"])
+        return KelvinVoigt(v["k_total_n_per_m"], v["c_total_ns_per_m"])
+    return ThreeElement(v["k_total_n_per_m"], v["c_total_ns_per_m"], v["kb_total_n_per_m"])
 
 
 def design_mount(vehicle, equipment, kind, method="closed-form", refined=False, mode=0):

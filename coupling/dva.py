@@ -205,9 +205,14 @@ class Design:
         m = positive("absorber_mass", absorber_mass, "kg")
         w = positive("omega_r", omega_r, "rad/s")
         k = m * self.gamma**2 * w**2
-        out = {"k_n_per_m": k / n_mounts, "c_ns_per_m": 2 * self.zeta * m * self.gamma * w / n_mounts}
+        totals = {"k": k, "c": 2 * self.zeta * m * self.gamma * w}
         if not np.isinf(self.alpha):
-            out["kb_n_per_m"] = self.alpha * k / n_mounts
+            totals["kb"] = self.alpha * k
+        out = {}
+        for part, total in totals.items():
+            unit = "ns_per_m" if part == "c" else "n_per_m"
+            out[f"{part}_total_{unit}"] = total
+            out[f"{part}_per_mount_{unit}"] = total / n_mounts
         return out
 
 

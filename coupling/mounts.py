@@ -23,6 +23,23 @@ from .checks import positive
 class Mount:
     """Base class of the mount types."""
 
+    def values(self, n_mounts: int = 1) -> dict:
+        """Named values with their unit and scope: ``k_total_n_per_m``, ``k_per_mount_n_per_m``,
+        likewise ``c_..._ns_per_m`` and ``kb_..._n_per_m`` (empty for a rigid mount).
+
+        Parameters
+        ----------
+        n_mounts : int
+            Mounts sharing the totals.
+        """
+        out = {}
+        for part, unit in (("k", "n_per_m"), ("c", "ns_per_m"), ("kb", "n_per_m")):
+            if hasattr(self, part):
+                total = float(getattr(self, part))
+                out[f"{part}_total_{unit}"] = total
+                out[f"{part}_per_mount_{unit}"] = total / n_mounts
+        return out
+
     def dynamic_stiffness(self, omega):
         """Complex dynamic stiffness k*(ω) [N/m] at circular frequencies ``omega`` [rad/s]."""
         raise NotImplementedError
@@ -56,7 +73,7 @@ class ThreeElement(Mount):
     """Spring k [N/m] in parallel with a damper c [N s/m] in series with a stiffness kb [N/m].
 
     Totals over the mounts. The Maxwell branch's inner node is a massless first-order state
-    of the vehicle model.
+    of the vehicle model; with c = 0 the branch carries no force and the mount is the spring k.
     """
 
     k: float
@@ -65,8 +82,13 @@ class ThreeElement(Mount):
 
     def __post_init__(self):
         object.__setattr__(self, "k", positive("ThreeElement.k", self.k, "N/m"))
-        object.__setattr__(self, "c", positive("ThreeElement.c", self.c, "N s/m"))
+        object.__setattr__(self, "c", positive("ThreeElement.c", self.c, "N s/m", allow_zero=True))
         object.__setattr__(self, "kb", positive("ThreeElement.kb", self.kb, "N/m"))
+
+    @property
+    def has_maxwell_branch(self) -> bool:
+        """False for c = 0: the branch then carries no force and adds no state."""
+        return self.c > 0
 
     def dynamic_stiffness(self, omega):
         iwc = 1j * np.asarray(omega) * self.c

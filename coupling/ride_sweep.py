@@ -16,8 +16,8 @@ from tqdm import tqdm
 from .assembly import assemble
 from .checks import positive
 from .ride import psd_response, rms, sperling_filter, sperling_line_sum
-from .timedomain import TimeSolver
-from .track import TrackSpectrum, synthesize_ifft, wheelset_inputs
+from .timedomain import TimeSolver, check_record_size, settle_time
+from .track import Profile, TrackSpectrum, synthesize_ifft, wheelset_inputs
 
 QUANTITIES = ("rms", "rms_psd", "sperling", "sperling_psd", "sperling_line_sum")
 
@@ -73,6 +73,89 @@ class RideSweep:
         return rows
 
 
+def check_duration(spectrum: TrackSpectrum | None, speed_min_m_s: float, duration: float, lam_band=None):
+    """Refuse a record shorter than one period of the lowest input frequency v/λ_max or than
+    one 5 s Sperling window.
+
+    Parameters
+    ----------
+    spectrum : TrackSpectrum or None
+        The track spectrum (None for a given profile: only the Sperling window is checked).
+    speed_min_m_s : float
+        Lowest speed of the run [m/s].
+    duration : float
+        Record length T [s].
+    lam_band : (float, float), optional
+        Wavelength band [m] (default: the spectrum's validity band).
+    """
+    if spectrum is not None:
+        hi = spectrum.band(lam_band)[1]
+        f_min = speed_min_m_s / hi
+        if duration < 1 / f_min:
+            raise ValueError(
+                f"duration = {duration} s is too short for the lowest input frequency {f_min:.3f} Hz "
+                f"(wavelength {hi} m at {speed_min_m_s * 3.6:.0f} km/h): it needs at least {1 / f_min:.1f} s"
+            )
+    if duration < 5.0:
+        raise ValueError(f"duration = {duration} s is shorter than one 5 s Sperling window")
+
+
+def synthetic_profile(spectrum: TrackSpectrum, speed_m_s: float, duration: float, seed, lam_band=None) -> Profile:
+    """One periodic IFFT profile of exactly v·T metres (the record holds the spectrum line by line).
+
+    Parameters
+    ----------
+    spectrum : TrackSpectrum
+    speed_m_s : float
+        Speed v [m/s].
+    duration : float
+        Record length T [s].
+    seed : int or numpy.random.Generator
+        Same seed, same profile.
+    lam_band : (float, float), optional
+        Wavelength band [m] (default: the spectrum's validity band).
+    """
+    lo, hi = spectrum.band(lam_band)
+    return synthesize_ifft(spectrum, speed_m_s * duration, dx=min(0.25, lo / 4), lam_band=(lo, hi), seed=seed)
+
+
+def ride_record(solver: TimeSolver, profile: Profile, speed_m_s: float, duration: float):
+    """Time response over a lead-in and a ``duration`` [s] record on ``profile``.
+
+    The lead-in lets the start-up transient decay (:func:`coupling.timedomain.settle_time`,
+    bounded); the record has ``floor(duration / dt)`` samples after it.
+
+    Parameters
+    ----------
+    solver : TimeSolver
+        Built once for the vehicle model and time step.
+    profile : coupling.track.Profile
+        Track elevation; a non-periodic profile must be long enough for the whole run.
+    speed_m_s : float
+        Speed [m/s].
+    duration : float
+        Record length after the lead-in [s].
+
+    Returns
+    -------
+    (TimeResponse, int)
+        The response over lead-in and record, and the number of lead-in samples.
+    """
+    model, dt = solver.model, solver.dt
+    n_settle = int(np.ceil(settle_time(model) / dt))
+    n = int(np.floor(duration / dt))
+    check_record_size(n_settle + n, model.state_space.n_states, len(solver.names))
+    t = np.arange(n_settle + n) * dt
+    if not profile.periodic:
+        need = speed_m_s * t[-1] + np.ptp(model.vehicle.wheelset_xi)
+        if need > profile.length:
+            raise ValueError(
+                f"the profile is {profile.length:.0f} m long; {duration} s at {speed_m_s * 3.6:.0f} km/h (with a "
+                f"{t[n_settle]:.1f} s lead-in) needs {need:.0f} m: shorten --duration or lower the speeds"
+            )
+    return solver.run(wheelset_inputs(profile, model.vehicle.wheelset_xi, speed_m_s, t)), n_settle
+
+
 def ride_sweep(
     schemes: dict,
     spectrum: TrackSpectrum | None,
@@ -120,21 +203,15 @@ def ride_sweep(
     duration = positive("duration", duration, "s")
     if profile is None and spectrum is None:
         raise ValueError("give a track spectrum or a profile")
-    if profile is None:
-        lo, hi = spectrum.band(lam_band)
-        f_min = speeds.min() / hi
-        if duration < 1 / f_min:
-            raise ValueError(
-                f"duration = {duration} s is too short for the lowest input frequency {f_min:.3f} Hz "
-                f"(wavelength {hi} m at {speeds.min() * 3.6:.0f} km/h): it needs at least {1 / f_min:.1f} s"
-            )
-    if duration < 5.0:
-        raise ValueError(f"duration = {duration} s is shorter than one 5 s Sperling window")
+    check_duration(None if profile is not None else spectrum, speeds.min(), duration, lam_band)
+    lo, hi = spectrum.band(lam_band) if profile is None else (None, None)
     first = next(iter(schemes.values()))
     if points is None:
         lb = first.bogie_half_distance
         points = {"carbody_centre": 0.0, "over_bogie_1": lb, "over_bogie_2": -lb}
     models = {name: assemble(v) for name, v in schemes.items()}
+    for m in models.values():
+        settle_time(m)  # refuse a vehicle that does not settle before any work is done
     solvers = {name: TimeSolver(m, dt, points=points) for name, m in models.items()}
     outputs = next(iter(solvers.values())).names
     values = {s: {q: np.zeros((speeds.size, len(outputs))) for q in QUANTITIES} for s in schemes}
@@ -143,23 +220,9 @@ def ride_sweep(
     given = profile
     for i, v in enumerate(speeds):
         if given is None:
-            profile = synthesize_ifft(
-                spectrum, v * duration, dx=min(0.25, lo / 4), lam_band=(lo, hi), seed=seed
-            )
+            profile = synthetic_profile(spectrum, v, duration, seed, (lo, hi))
         for name, model in models.items():
-            lam = model.state_space.eigen[0]
-            n_settle = int(np.ceil(5.0 / float(np.min(-lam.real)) / dt))
-            n = int(np.floor(duration / dt))
-            t = np.arange(n_settle + n) * dt
-            if given is not None and not given.periodic:
-                need = v * t[-1] + np.ptp(model.vehicle.wheelset_xi)
-                if need > given.length:
-                    raise ValueError(
-                        f"the profile is {given.length:.0f} m long; {duration} s at {v * 3.6:.0f} km/h (with a "
-                        f"{t[n_settle]:.1f} s lead-in) needs {need:.0f} m: shorten --duration or lower the speeds"
-                    )
-            u = wheelset_inputs(profile, model.vehicle.wheelset_xi, v, t)
-            res = solvers[name].run(u)
+            res, n_settle = ride_record(solvers[name], profile, v, duration)
             acc = res.acceleration[:, n_settle:]
             psd = (
                 None

@@ -60,6 +60,74 @@ class TimeResponse:
         return float(np.sqrt(np.mean(a**2)))
 
 
+#: Longest lead-in [s] before a record starts: the settling of the slowest mode must fit in it.
+MAX_SETTLE_S = 120.0
+#: Number of time constants of the slowest pole left to decay in the lead-in (e^-5 < 1 %).
+SETTLE_TIME_CONSTANTS = 5.0
+
+
+def memory_budget_bytes() -> int:
+    """Largest working set of one time-domain run [bytes]: ``CARBODY_MEMORY_GB`` or 4 GiB."""
+    import os
+
+    gb = float(os.environ.get("CARBODY_MEMORY_GB", "4"))
+    return int(gb * 2**30)
+
+
+def settle_time(model: VehicleModel, *, max_s: float = MAX_SETTLE_S) -> float:
+    """Lead-in [s] for the free response of ``model`` to decay: 5 time constants of its slowest pole.
+
+    Parameters
+    ----------
+    model : VehicleModel
+    max_s : float
+        Longest lead-in accepted [s].
+
+    Raises
+    ------
+    ValueError
+        When it exceeds ``max_s`` [s]: the message names the slowest mode (its dominant DOF),
+        its decay rate and the time it needs, e.g. an undamped suspension or a very soft mount.
+    """
+    lam, V, _ = model.state_space.eigen
+    k = int(np.argmin(-lam.real))
+    rate = float(-lam[k].real)
+    need = np.inf if rate <= 0 else SETTLE_TIME_CONSTANTS / rate
+    if need > max_s:
+        ss = model.state_space
+        x = np.abs(ss.position @ V[:, k])[ss.massive] ** 2 * np.diag(model.M)[ss.massive]
+        dof = model.dofs[ss.massive[int(np.argmax(x))]]
+        raise ValueError(
+            f"the slowest mode ({dof}, pole {lam[k].real:.3g}{lam[k].imag:+.3g}j 1/s) needs "
+            f"{need:.3g} s to settle ({SETTLE_TIME_CONSTANTS:g} time constants); the lead-in is limited "
+            f"to {max_s:g} s: give it damping (a suspension or mount with c = 0, or a very soft mount, "
+            "does not settle)"
+        )
+    return need
+
+
+def check_record_size(n_t: int, n_states: int, n_outputs: int) -> None:
+    """Refuse a record whose arrays would exceed :func:`memory_budget_bytes`.
+
+    Parameters
+    ----------
+    n_t : int
+        Samples of the record.
+    n_states : int
+        First-order states of the model.
+    n_outputs : int
+        Output channels.
+    """
+    need = n_t * (16 * n_states + 8 * (4 + 2 * n_outputs) + 64)
+    budget = memory_budget_bytes()
+    if need > budget:
+        raise ValueError(
+            f"a record of {n_t} samples with {n_states} states needs about {need / 2**30:.1f} GiB, "
+            f"above the budget of {budget / 2**30:.1f} GiB (CARBODY_MEMORY_GB): shorten the "
+            "duration or lengthen the time step"
+        )
+
+
 class TimeSolver:
     """Exact FOH discretisation of a vehicle model at a fixed step, built once, run many times.
 
@@ -130,6 +198,7 @@ class TimeSolver:
         if not np.all(np.isfinite(u)):
             raise ValueError("wheelset inputs contain NaN or infinite values")
         nt = u.shape[1]
+        check_record_size(nt, self.Phi.shape[0], len(self.names))
         if method == "modal":
             uu = np.vstack([u[:, :-1], u[:, 1:]])  # (8, n_t - 1): u_k and u_{k+1}
             g_up, g_real = self._G_up @ uu, self._G_real @ uu

@@ -15,7 +15,7 @@ import numpy as np
 from reduction.basis import ModalBasis
 
 from .checks import positive
-from .mounts import KelvinVoigt, Mount, Rigid, ThreeElement
+from .mounts import Mount, Rigid
 
 
 @dataclass(frozen=True)
@@ -137,14 +137,9 @@ class Equipment:
     def is_rigid(self) -> bool:
         return isinstance(self.mount, Rigid)
 
-    def per_mount(self) -> dict:
-        """Mount parameters divided by ``n_mounts`` (k, kb [N/m]; c [N s/m])."""
-        m, n = self.mount, self.n_mounts
-        if isinstance(m, ThreeElement):
-            return {"k_n_per_m": m.k / n, "kb_n_per_m": m.kb / n, "c_ns_per_m": m.c / n}
-        if isinstance(m, KelvinVoigt):
-            return {"k_n_per_m": m.k / n, "c_ns_per_m": m.c / n}
-        return {}
+    def mount_values(self) -> dict:
+        """The mount's values as totals and per mount (``k_total_n_per_m``, ``k_per_mount_n_per_m``, ...)."""
+        return self.mount.values(self.n_mounts)
 
 
 @dataclass(frozen=True)

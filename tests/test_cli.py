@@ -105,10 +105,10 @@ def test_paper_absorber_summary(paper_out):
         assert set(r["three_element_hinf"]) == {"gamma", "alpha", "zeta", "peak"}
         assert r["three_element_hinf"]["peak"] < r["three_element_fixed_point"]["peak"]
     t3 = d["table3"]
-    assert set(t3["kelvin_voigt"]) >= {"k_n_per_m", "c_ns_per_m"}
-    assert set(t3["three_element"]) >= {"k_n_per_m", "kb_n_per_m", "c_ns_per_m"}
+    assert set(t3["kelvin_voigt"]) >= {"k_per_mount_n_per_m", "c_per_mount_ns_per_m"}
+    assert set(t3["three_element"]) >= {"k_per_mount_n_per_m", "kb_per_mount_n_per_m", "c_per_mount_ns_per_m"}
     # per mount, 3000 kg on 4 mounts, first bending at 10.29 Hz (model.md §8 used 10.3 Hz)
-    assert t3["three_element"]["k_n_per_m"] == pytest.approx(1.539e6 * (10.2917 / 10.3) ** 2, rel=2e-3)
+    assert t3["three_element"]["k_per_mount_n_per_m"] == pytest.approx(1.539e6 * (10.2917 / 10.3) ** 2, rel=2e-3)
     for scheme in ("kelvin_voigt", "three_element"):
         assert t3[scheme]["reduction_pct"]["equipment"] > 30
         assert (
@@ -125,7 +125,7 @@ def test_design_command(tmp_path, method):
     res = json.loads((tmp_path / "designs.json").read_text())
     rows = {r["scheme"]: r for r in res["designs"]}
     assert set(rows) == {"original", "kelvin_voigt", "three_element"}
-    assert rows["three_element"]["kb_n_per_m"] > 0
+    assert rows["three_element"]["kb_per_mount_n_per_m"] > 0
     assert (
         rows["three_element"]["carbody_centre_bending_band_peak"]
         < rows["original"]["carbody_centre_bending_band_peak"]
@@ -184,7 +184,7 @@ def test_ride_command_uses_alternative_mounts_of_the_vehicle_file(tmp_path):
     text = (resources.files("cases") / "vehicles" / "paper_set_a.toml").read_text()
     text = text.replace(
         "[paper]",
-        '[equipment.alternatives.soft]\ntype = "three-element"\nk_n_per_m = 5.0e6\nc_ns_per_m = 9.0e4\nkb_n_per_m = 7.0e6\n\n[paper]',
+        '[equipment.alternatives.soft]\ntype = "three-element"\nk_total_n_per_m = 5.0e6\nc_total_ns_per_m = 9.0e4\nkb_total_n_per_m = 7.0e6\n\n[paper]',
     )
     p = tmp_path / "v.toml"
     p.write_text(text)

@@ -124,12 +124,12 @@ def test_design_formula_reproduces_the_reference_table3():
     """model.md §8 (eq. 64, ω_b = 2π·10.3 rad/s, 3000 kg on 4 mounts, μ_e = 0.2029)."""
     w = 2 * np.pi * 10.3
     kv = dva.den_hartog(0.2029).mount_values(3000, w, 4)
-    assert kv["k_n_per_m"] == pytest.approx(2.171e6, rel=1e-3)
-    assert kv["c_ns_per_m"] == pytest.approx(20.30e3, rel=1e-3)
+    assert kv["k_per_mount_n_per_m"] == pytest.approx(2.171e6, rel=1e-3)
+    assert kv["c_per_mount_ns_per_m"] == pytest.approx(20.30e3, rel=1e-3)
     te = dva.three_element_fixed_point(0.2029).mount_values(3000, w, 4)
-    assert te["k_n_per_m"] == pytest.approx(1.539e6, rel=1e-3)
-    assert te["kb_n_per_m"] == pytest.approx(2.145e6, rel=1e-3)
-    assert te["c_ns_per_m"] == pytest.approx(25.47e3, rel=1e-3)
+    assert te["k_per_mount_n_per_m"] == pytest.approx(1.539e6, rel=1e-3)
+    assert te["kb_per_mount_n_per_m"] == pytest.approx(2.145e6, rel=1e-3)
+    assert te["c_per_mount_ns_per_m"] == pytest.approx(25.47e3, rel=1e-3)
 
 
 def test_mass_ratio_of_the_paper_vehicle_and_off_centre_mounts(set_a):

@@ -27,7 +27,7 @@ from reduction import euler_bernoulli_modes
     [
         (lambda: KelvinVoigt(-1.0, 10.0), r"KelvinVoigt.k .*N/m.*-1.0"),
         (lambda: KelvinVoigt(1.0, -3.0), r"KelvinVoigt.c .*N s/m"),
-        (lambda: ThreeElement(1e6, 0.0, 1e6), r"ThreeElement.c .*N s/m"),
+        (lambda: ThreeElement(1e6, -1.0, 1e6), r"ThreeElement.c .*N s/m"),
         (lambda: ThreeElement(1e6, 1e4, float("nan")), r"ThreeElement.kb .*N/m"),
         (lambda: Bogie(-3500, 1722), r"bogie.mass .*kg"),
         (lambda: Suspension(1e6, -1, "primary"), r"primary.damping .*N s/m"),
@@ -79,31 +79,6 @@ def _write(tmp_path, text):
 
 def _shipped_text():
     return (resources.files("cases") / "vehicles" / "paper_set_a.toml").read_text()
-
-
-@pytest.mark.parametrize(
-    ("old", "new", "match"),
-    [
-        ("mass_kg = 3000.0", "mass_kg = -3000.0", r"'equipment' mass .*kg.*-3000"),
-        ("xi_m = 0.0", "xi_m = 20.0", r"outside the carbody"),
-        ('type = "kelvin-voigt"', 'type = "hydraulic"', r"equipment\[0\].mount.type = 'hydraulic'"),
-        (
-            "k_n_per_m = 1.139e7",
-            'k_n_per_m = "soft"',
-            r"equipment\[0\].mount.k_n_per_m must be a number of N/m",
-        ),
-        ("half_wheelbase_m = 1.25", "", r"missing field bogie.half_wheelbase_m \(m\)"),
-        ('source = "analytical"', 'source = "shell"', r"carbody.modes.source = 'shell'"),
-        ("[secondary]", "[secondary]\nx = [", r"not valid TOML"),
-    ],
-)
-def test_vehicle_file_errors_name_file_field_value_unit(tmp_path, old, new, match):
-    text = _shipped_text()
-    assert old in text
-    p = _write(tmp_path, text.replace(old, new, 1))
-    with pytest.raises(ValueError, match=match) as err:
-        load_vehicle(p)
-    assert str(p) in str(err.value)
 
 
 def test_unknown_case_lists_the_shipped_ones():

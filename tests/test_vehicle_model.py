@@ -220,10 +220,8 @@ def test_fe_modes_swap_in_one_line_gives_the_same_vehicle(set_a):
     from fem import Beam, assemble_beam
     from reduction import beam_modal_basis
 
-    cb = set_a.raw["carbody"]
-    model = assemble_beam(
-        Beam.uniform(cb["length_m"], cb["bending_stiffness_n_m2"], cb["mass_kg"] / 25.0), 32
-    )
+    cb = set_a.spec.carbody
+    model = assemble_beam(Beam.uniform(cb.length_m, cb.bending_stiffness_n_m2, cb.mass_kg / 25.0), 32)
     fe_case = load_vehicle(
         "paper_set_a", modes=beam_modal_basis(model, 1, points={"c": 0.0, "s": 8.75, "t": -8.75})
     )

@@ -1,0 +1,446 @@
+"""The schema of the input files: vehicle and study files, described once and validated once.
+
+Every table is a pydantic model that refuses unknown keys, NaN and infinities, booleans where a
+number belongs and floats where an integer belongs (strict mode); ranges are stated on the
+fields; rules between fields (bogies inside the carbody, mounts inside it, one of total or per
+mount) are checked after the fields. :func:`validate` turns pydantic's errors into one
+:class:`~cases.errors.InputError` that lists every problem of the file with its TOML path, value
+and unit, and names the nearest valid key for a misspelt one.
+
+Units are in the key names. Mount values say whether they are totals over the unit's mounts
+(``k_total_n_per_m``) or per mount (``k_per_mount_n_per_m``); exactly one of the two is given.
+"""
+
+from __future__ import annotations
+
+import typing
+from typing import Annotated, Literal
+
+from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, ValidationError, model_validator
+
+from .errors import InputError, Problem, nearest
+
+#: The most beam elements a carbody model accepts. The stiffness matrix's condition number
+#: grows as n⁴: beyond ~400 elements round-off (1e-8 at 400, 1e-6 at 1000, 2e-4 at 4000 in the
+#: first bending frequency) exceeds the discretisation error, which is 2e-8 at 64 elements.
+MAX_BEAM_ELEMENTS = 400
+#: Axis values of one study axis, and cases of one study: beyond these a file is a mistake.
+MAX_AXIS_VALUES = 10_000
+MAX_CASES = 100_000
+#: Longest record of one time-domain case [s] and the time-step range [s].
+MAX_DURATION_S = 3600.0
+DT_RANGE_S = (1e-4, 1e-2)
+
+# keys of earlier file versions, with what replaces them
+RENAMED = {
+    "k_n_per_m": "k_total_n_per_m (over all n_mounts mounts) or k_per_mount_n_per_m",
+    "c_ns_per_m": "c_total_ns_per_m (over all n_mounts mounts) or c_per_mount_ns_per_m",
+    "kb_n_per_m": "kb_total_n_per_m (over all n_mounts mounts) or kb_per_mount_n_per_m",
+}
+
+Positive = Annotated[float, Field(gt=0)]
+NonNegative = Annotated[float, Field(ge=0)]
+Finite = float
+Count = Annotated[int, Field(ge=1)]
+
+
+class Table(BaseModel):
+    """A TOML table: unknown keys refused, strict types, finite numbers, immutable."""
+
+    model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False, frozen=True)
+
+
+# --- vehicle file ---------------------------------------------------------------------------------
+
+
+class CaseMeta(Table):
+    """``[case]``: the name used in titles and outputs, and a one-line description."""
+
+    name: str | None = None
+    description: str = ""
+
+
+class ModesSpec(Table):
+    """``[carbody.modes]``: where the carbody's vertical modes come from."""
+
+    source: Literal["analytical", "eb"] = "analytical"
+    n_modes: Annotated[int, Field(ge=1, le=50)] = 1
+    n_elements: Annotated[int, Field(ge=1, le=MAX_BEAM_ELEMENTS)] | None = None
+
+    @model_validator(mode="after")
+    def _elements_for_fe_only(self):
+        if self.n_elements is not None and self.source == "analytical":
+            raise ValueError("n_elements is used only by the FE beam; set source = 'eb' or remove it")
+        return self
+
+
+class SectionSpec(Table):
+    """``[carbody.section]``: the thin-walled tube of the Timoshenko and shell models."""
+
+    shape: Literal["box", "car"] = "box"
+    width_m: Positive
+    height_m: Positive
+    side_height_m: Positive | None = None
+    roof_width_m: Positive | None = None
+    wall_thickness_m: Positive
+    poisson_ratio: Annotated[float, Field(ge=0, lt=0.5)] = 0.3
+    wall_bending_factor: Positive = 1.0
+    end_walls: bool = False
+
+    @model_validator(mode="after")
+    def _shape_keys(self):
+        car_keys = ("side_height_m", "roof_width_m")
+        if self.shape == "car":
+            missing = [k for k in car_keys if getattr(self, k) is None]
+            if missing:
+                raise ValueError(f"shape = 'car' needs {', '.join(missing)}")
+            if not self.side_height_m < self.height_m:
+                raise ValueError(f"side_height_m = {self.side_height_m} m must be below height_m")
+            if not self.roof_width_m < self.width_m:
+                raise ValueError(f"roof_width_m = {self.roof_width_m} m must be below width_m")
+        else:
+            given = [k for k in car_keys if getattr(self, k) is not None]
+            if given:
+                raise ValueError(f"{', '.join(given)} is used only with shape = 'car'")
+        if not self.wall_thickness_m < min(self.width_m, self.height_m) / 2:
+            raise ValueError(f"wall_thickness_m = {self.wall_thickness_m} m does not fit the section")
+        return self
+
+
+class CarbodySpec(Table):
+    """``[carbody]``: the flexible carbody as a uniform beam."""
+
+    length_m: Positive
+    mass_kg: Positive
+    pitch_inertia_kg_m2: Positive | Literal["uniform-beam"] = "uniform-beam"
+    bending_stiffness_n_m2: Positive
+    structural_damping_ratio: Annotated[float, Field(ge=0, lt=1)] = 0.02
+    modes: ModesSpec = ModesSpec()
+    section: SectionSpec | None = None
+
+    @property
+    def pitch_inertia(self) -> float:
+        """J_c [kg m²]: the given value, or m L²/12 of a uniform beam."""
+        if self.pitch_inertia_kg_m2 == "uniform-beam":
+            return self.mass_kg * self.length_m**2 / 12.0
+        return float(self.pitch_inertia_kg_m2)
+
+
+class BogieSpec(Table):
+    """``[bogie]``: both bogies alike."""
+
+    mass_kg: Positive
+    pitch_inertia_kg_m2: Positive
+    half_distance_m: Positive
+    half_wheelbase_m: Positive
+
+
+class SuspensionSpec(Table):
+    """``[primary]`` (per wheelset) or ``[secondary]`` (per bogie)."""
+
+    stiffness_n_per_m: Positive
+    damping_ns_per_m: NonNegative
+
+
+_MOUNT_PARTS = {
+    "rigid": (),
+    "kelvin-voigt": ("k", "c"),
+    "three-element": ("k", "c", "kb"),
+}
+_PART_UNIT = {"k": "n_per_m", "c": "ns_per_m", "kb": "n_per_m"}
+
+
+class MountSpec(Table):
+    """A mount table: ``type`` and, for each of k, c (and k_b), a total or a per-mount value."""
+
+    type: Literal["rigid", "kelvin-voigt", "three-element"]
+    k_total_n_per_m: Positive | None = None
+    k_per_mount_n_per_m: Positive | None = None
+    c_total_ns_per_m: NonNegative | None = None
+    c_per_mount_ns_per_m: NonNegative | None = None
+    kb_total_n_per_m: Positive | None = None
+    kb_per_mount_n_per_m: Positive | None = None
+
+    @model_validator(mode="after")
+    def _one_of_total_or_per_mount(self):
+        need = _MOUNT_PARTS[self.type]
+        problems = []
+        for part, unit in _PART_UNIT.items():
+            total, each = f"{part}_total_{unit}", f"{part}_per_mount_{unit}"
+            given = [k for k in (total, each) if getattr(self, k) is not None]
+            if part in need and not given:
+                problems.append(f"type = '{self.type}' needs {total} or {each}")
+            elif part in need and len(given) == 2:
+                problems.append(f"give {total} or {each}, not both")
+            elif part not in need and given:
+                problems.append(f"{given[0]} is not used by type = '{self.type}'")
+        if problems:
+            raise ValueError("; ".join(problems))
+        return self
+
+    def totals(self, n_mounts: int) -> dict:
+        """``{"k": ..., "c": ..., "kb": ...}`` totals over ``n_mounts`` [N/m, N s/m]."""
+        out = {}
+        for part in _MOUNT_PARTS[self.type]:
+            unit = _PART_UNIT[part]
+            total = getattr(self, f"{part}_total_{unit}")
+            out[part] = total if total is not None else n_mounts * getattr(self, f"{part}_per_mount_{unit}")
+        return out
+
+
+class EquipmentSpec(Table):
+    """``[[equipment]]``: one unit, its mounts and alternative mount schemes."""
+
+    name: Annotated[str, Field(min_length=1, pattern=r"^[A-Za-z0-9_\-]+$")]
+    mass_kg: Positive
+    xi_m: Finite
+    n_mounts: Annotated[int, Field(ge=1, le=64)] = 4
+    mount: MountSpec
+    alternatives: dict[str, MountSpec] = {}
+
+
+class PaperSpec(Table):
+    """``[paper]``: what the paper states, for the report beside the computed values."""
+
+    speed_kmh: Positive = 300.0
+    bounce_hz: Positive | None = None
+    bending_bare_hz: Positive | None = None
+    bending_rigid_hz: Positive | None = None
+    elastic_lower_hz: Positive | None = None
+    elastic_upper_hz: Positive | None = None
+
+
+class VehicleFile(Table):
+    """A whole vehicle file."""
+
+    case: CaseMeta = CaseMeta()
+    carbody: CarbodySpec
+    bogie: BogieSpec
+    primary: SuspensionSpec
+    secondary: SuspensionSpec
+    equipment: list[EquipmentSpec] = []
+    paper: PaperSpec = PaperSpec()
+
+
+def vehicle_rules(spec: VehicleFile) -> list[Problem]:
+    """Rules between tables: geometry inside the carbody, unique names."""
+    half = spec.carbody.length_m / 2
+    lb, lw = spec.bogie.half_distance_m, spec.bogie.half_wheelbase_m
+    out = []
+    if not lb < half:
+        out.append(Problem("bogie.half_distance_m", f"puts the bogies outside the carbody (half length {half:g} m)", lb))
+    if not lw < lb:
+        out.append(Problem("bogie.half_wheelbase_m", f"must be below bogie.half_distance_m = {lb:g} m (the bogies would overlap)", lw))
+    names = [e.name for e in spec.equipment]
+    for i, e in enumerate(spec.equipment):
+        if abs(e.xi_m) > half:
+            out.append(Problem(f"equipment[{i}].xi_m", f"lies outside the carbody (±{half:g} m)", e.xi_m))
+        if names.count(e.name) > 1:
+            out.append(Problem(f"equipment[{i}].name", "equipment names must be unique", e.name))
+        if "original" in e.alternatives:
+            out.append(Problem(f"equipment[{i}].alternatives.original", "'original' names the [equipment.mount] scheme; choose another name", has_value=False))
+    return out
+
+
+# --- study file -----------------------------------------------------------------------------------
+
+TRACKS = ("fra1", "fra2", "fra3", "fra4", "fra5", "fra6", "german-low", "german-high", "china-ballastless")
+Track = Literal[TRACKS]
+OUTPUTS = ("rms", "rms_psd", "sperling", "sperling_line_sum", "frf_peak", "modal_frequencies")
+
+
+class RangeSpec(Table):
+    """``{start, stop, step}``: every value from start to stop (included) in steps."""
+
+    start: Finite
+    stop: Finite
+    step: Positive
+
+    @model_validator(mode="after")
+    def _order(self):
+        if self.stop < self.start:
+            raise ValueError(f"stop = {self.stop} is below start = {self.start}")
+        if (self.stop - self.start) / self.step + 1 > MAX_AXIS_VALUES:
+            raise ValueError(f"more than {MAX_AXIS_VALUES} values")
+        return self
+
+    def values(self) -> list[float]:
+        n = int((self.stop - self.start) / self.step * (1 + 1e-12) + 1e-9) + 1
+        return [round(self.start + i * self.step, 9) for i in range(n)]
+
+
+def _axis(item):
+    values = Annotated[list[item], Field(min_length=1, max_length=MAX_AXIS_VALUES)]
+    kind = Discriminator(lambda v: "range" if isinstance(v, dict | RangeSpec) else "list")
+    return Annotated[Annotated[values, Tag("list")] | Annotated[RangeSpec, Tag("range")], kind]
+
+
+def _list_axis(item):
+    return Annotated[list[item], Field(min_length=1, max_length=MAX_AXIS_VALUES)]
+
+
+Duration = Annotated[float, Field(gt=0, le=MAX_DURATION_S)]
+
+
+class StudyMeta(Table):
+    """``[study]``: name and the vehicle (a shipped case or a path relative to the study file)."""
+
+    name: str | None = None
+    vehicle: Annotated[str, Field(min_length=1)]
+
+
+class AxesSpec(Table):
+    """``[axes]``: the values to vary; every combination is one case."""
+
+    speed_kmh: _axis(Positive) | None = None
+    seed: _list_axis(Annotated[int, Field(ge=0)]) | None = None
+    mount: _list_axis(str) | None = None
+    track: _list_axis(Track) | None = None
+    equipment_xi_m: _axis(Finite) | None = None
+    equipment_mass_kg: _axis(Positive) | None = None
+    n_elements: _list_axis(Annotated[int, Field(ge=1, le=MAX_BEAM_ELEMENTS)]) | None = None
+    duration_s: _axis(Duration) | None = None
+
+    def given(self) -> dict:
+        """``{axis: [values]}`` of the axes the file names, in file order."""
+        out = {}
+        for name in self.model_fields_set:
+            v = getattr(self, name)
+            if v is not None:
+                out[name] = v.values() if isinstance(v, RangeSpec) else list(v)
+        order = list(type(self).model_fields)
+        return dict(sorted(out.items(), key=lambda kv: order.index(kv[0])))
+
+
+class SettingsSpec(Table):
+    """``[settings]``: the values of everything that is not an axis."""
+
+    speed_kmh: Positive = 300.0
+    seed: Annotated[int, Field(ge=0)] = 1
+    mount: str = "original"
+    track: Track = "fra5"
+    duration_s: Duration = 60.0
+    dt_s: Annotated[float, Field(ge=DT_RANGE_S[0], le=DT_RANGE_S[1])] = 1e-3
+    modes: Literal["file", "fem"] = "file"
+    n_elements: Annotated[int, Field(ge=1, le=MAX_BEAM_ELEMENTS)] = 32
+    n_modes: Annotated[int, Field(ge=1, le=50)] | None = None
+
+
+class OutputsSpec(Table):
+    """``[outputs]``: what each case collects, where, and which columns to plot."""
+
+    collect: Annotated[list[Literal[OUTPUTS]], Field(min_length=1)] = ["rms", "sperling"]
+    points: Annotated[list[str], Field(min_length=1)] = ["carbody_centre"]
+    plot: list[str] = []
+
+
+class StudyFile(Table):
+    """A whole study file."""
+
+    study: StudyMeta
+    axes: AxesSpec
+    settings: SettingsSpec = SettingsSpec()
+    outputs: OutputsSpec = OutputsSpec()
+
+
+def study_rules(spec: StudyFile) -> list[Problem]:
+    """Rules between tables: at least one axis, no setting shadowed by an axis, no unused setting."""
+    axes = spec.axes.given()
+    out = []
+    if not axes:
+        out.append(Problem("axes", f"name at least one axis of {list(AxesSpec.model_fields)}", has_value=False))
+    n = 1
+    for v in axes.values():
+        n *= len(v)
+    if n > MAX_CASES:
+        out.append(Problem("axes", f"{n} combinations; a study holds at most {MAX_CASES} cases", has_value=False))
+    s = spec.settings
+    for name in sorted(s.model_fields_set & set(axes)):
+        out.append(Problem(f"settings.{name}", f"{name} is an axis of this study; remove it from [settings]", getattr(s, name)))
+    fe = s.modes == "fem" or "n_elements" in axes
+    for name in ("n_elements", "n_modes"):
+        if name in s.model_fields_set and not fe and name not in axes:
+            out.append(Problem(f"settings.{name}", "is used only with FE modes (modes = 'fem' or an n_elements axis)", getattr(s, name)))
+    timed = {"rms", "sperling", "sperling_line_sum"} & set(spec.outputs.collect)
+    for name in ("duration_s", "dt_s", "seed"):
+        if name in s.model_fields_set and not timed:
+            out.append(Problem(f"settings.{name}", "is used only by time-domain outputs (rms, sperling, sperling_line_sum)", getattr(s, name)))
+    return out
+
+
+# --- turning pydantic's errors into problems ------------------------------------------------------
+
+_TAGS = {"list", "range"}
+
+
+def _models_in(annotation):
+    """BaseModel classes inside an annotation (through Optional, list, dict, Annotated)."""
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return [annotation]
+    return [m for arg in typing.get_args(annotation) for m in _models_in(arg)]
+
+
+def _valid_keys(root: type[BaseModel], loc) -> list[str]:
+    """The keys valid in the table at ``loc`` (for 'did you mean')."""
+    models = [root]
+    for part in loc:
+        if isinstance(part, int) or part in _TAGS:
+            continue
+        nxt = []
+        for m in models:
+            if part in m.model_fields:
+                nxt += _models_in(m.model_fields[part].annotation)
+        if nxt:
+            models = nxt
+    return sorted({k for m in models for k in m.model_fields})
+
+
+def _path(loc) -> str:
+    out = ""
+    for part in loc:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        elif part in _TAGS or str(part).startswith(("function-", "literal[", "float", "int")):
+            continue
+        else:
+            out += ("." if out else "") + str(part)
+    return out or "(file)"
+
+
+def _problem(root, err) -> Problem:
+    loc, kind = err["loc"], err["type"]
+    path = _path(loc)
+    key = str(loc[-1]) if loc else ""
+    if kind == "extra_forbidden":
+        if key in RENAMED:
+            hint = f"; this key is ambiguous now: write {RENAMED[key]}"
+        else:
+            hint = nearest(key, _valid_keys(root, loc[:-1])) or f"; valid keys: {', '.join(_valid_keys(root, loc[:-1]))}"
+        return Problem(path, "unknown key" + hint, err["input"])
+    if kind == "missing":
+        return Problem(path, "missing", has_value=False)
+    msg = err["msg"].removeprefix("Value error, ")
+    if kind in ("model_type", "dict_type") or (isinstance(err["input"], dict) and kind != "value_error"):
+        return Problem(path, msg, has_value=False)
+    if kind == "value_error" and isinstance(err["input"], dict):
+        return Problem(path, msg, has_value=False)
+    return Problem(path, msg, err["input"])
+
+
+def validate(model: type[Table], data: dict, source, rules=None):
+    """``model`` validated from ``data`` (a parsed TOML file), or one InputError with every
+    problem of the file (``source`` names it)."""
+    try:
+        spec = model.model_validate(data)
+    except ValidationError as exc:
+        seen, problems = set(), []
+        for err in exc.errors():
+            p = _problem(model, err)
+            if str(p) not in seen:
+                seen.add(str(p))
+                problems.append(p)
+        raise InputError(source, problems) from None
+    problems = rules(spec) if rules is not None else []
+    if problems:
+        raise InputError(source, problems)
+    return spec
