@@ -177,13 +177,13 @@ def test_mesh_study_reuses_cached_fe_modes(tmp_path):
 def test_study_file_errors(tmp_path):
     p = tmp_path / "s.toml"
     p.write_text(STUDY.replace("seed = [1, 2]", "wind = [1, 2]"))
-    with pytest.raises(ValueError, match=r"axes.wind = \[1, 2\]: unknown key; did you mean `seed`\?"):
+    with pytest.raises(ValueError, match=r"axes.wind = \[1, 2\]: unknown key; valid keys: .*seed"):
         load_study(p)
     p.write_text(STUDY.replace("speed_kmh = [200, 300]", "speed_kmh = [0, 300]"))
     with pytest.raises(ValueError, match=r"axes.speed_kmh\[0\] = 0 km/h: Input should be greater than 0"):
         load_study(p)
     p.write_text(STUDY.replace('"frf_peak",', '"comfort",'))
-    with pytest.raises(ValueError, match=r"outputs.collect\[1\] = 'comfort': Input should be 'rms'"):
+    with pytest.raises(ValueError, match=r"outputs.collect\[2\] = 'comfort': Input should be 'rms'"):
         load_study(p)
     with pytest.raises(FileNotFoundError, match="ride_speed_seed"):
         load_study(tmp_path / "missing.toml")
