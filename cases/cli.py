@@ -23,14 +23,15 @@ import numpy as np
 
 from reduction.io import atomic_write
 
-from .output import write_csv, write_json
+from .output import OutputFolder, write_csv, write_json
 
 
 def _cmd_paper(args) -> int:
     from .paper import reproduce
 
     t0 = time.perf_counter()
-    summary = reproduce(args.out, case=args.case, progress=not args.quiet)
+    with OutputFolder(args.out) as tmp:
+        summary = reproduce(tmp, case=args.case, progress=not args.quiet)
     f2 = summary["fig2"]
     print(f"case {summary['case']}: Fig. 2 peaks " + ", ".join(f"{k} {v:.3f}" for k, v in f2.items()))
     print(f"wrote {args.out}/report.md and figures in {time.perf_counter() - t0:.1f} s")
@@ -40,7 +41,8 @@ def _cmd_paper(args) -> int:
 def _cmd_refine(args) -> int:
     from .refine_cmd import refine
 
-    result = refine(args.vehicle, args.model, args.levels, args.start, args.mesh_size, Path(args.out))
+    with OutputFolder(args.out) as tmp:
+        result = refine(args.vehicle, args.model, args.levels, args.start, args.mesh_size, tmp)
     for line in result["table"]:
         print(line)
     print(result["summary"])
@@ -53,10 +55,39 @@ def _cmd_modes(args) -> int:
     from .vehicle_file import load_vehicle
 
     case = load_vehicle(args.vehicle)
+    if args.mesh is not None:
+        if args.model != "shell":
+            raise ValueError(f"--mesh {args.mesh}: a mesh file is used only with --model shell")
+        if not Path(args.mesh).is_file():
+            raise FileNotFoundError(f"--mesh {args.mesh}: no such file")
     basis, info = carbody_modes(
-        case, args.model, n_modes=args.n_modes, n_elements=args.elements, mesh_size=args.mesh_size
+        case,
+        args.model,
+        n_modes=args.n_modes,
+        n_elements=args.elements,
+        mesh_size=args.mesh_size,
+        mesh_file=args.mesh,
     )
-    out = Path(args.out)
+    with OutputFolder(args.out) as tmp:
+        _write_modes(tmp, basis, info)
+    if "shell_model" in info:
+        ident = info["identification"]
+        print(f"{'mode':>4} {'f [Hz]':>9} {'label':<13} {'beam':>5} {'KE_z':>5} {'MAC_w1':>6} {'score':>6}")
+        for k in range(ident.f_hz.size):
+            print(
+                f"{k + 1:>4} {ident.f_hz[k]:>9.4f} {ident.labels[k]:<13} {ident.beam_fraction[k]:>5.2f} "
+                f"{ident.ke[k, 2]:>5.2f} {ident.mac_vertical[k, 0]:>6.2f} {ident.score_vert1[k]:>6.3f}"
+            )
+        print(ident.verdict())
+    else:
+        print(basis.describe())
+    source = f" from {args.mesh}" if args.mesh else ""
+    print(f"{args.model}{source}: {info['dofs']} DOFs, {info['seconds']:.2f} s")
+    print(f"wrote {args.out}/modes.npz, modes.vtu, modes.uff")
+    return 0
+
+
+def _write_modes(out: Path, basis, info) -> None:
     from reduction import export_vtu, save_modal_basis
     from reduction.io import export_uff
 
@@ -71,30 +102,21 @@ def _cmd_modes(args) -> int:
         names = [f"mode_{k + 1}_{ident.labels[k]}_{ident.f_hz[k]:.3f}Hz" for k in range(ident.f_hz.size)]
         mesh = shell_mesh(info["shell_model"], sm.elastic_vectors, names)
         atomic_write(out / "modes.vtu", lambda p: meshio.write(p, mesh, file_format="vtu"))
-        print(f"{'mode':>4} {'f [Hz]':>9} {'label':<13} {'beam':>5} {'KE_z':>5} {'MAC_w1':>6} {'score':>6}")
-        for k in range(ident.f_hz.size):
-            print(
-                f"{k + 1:>4} {ident.f_hz[k]:>9.4f} {ident.labels[k]:<13} {ident.beam_fraction[k]:>5.2f} "
-                f"{ident.ke[k, 2]:>5.2f} {ident.mac_vertical[k, 0]:>6.2f} {ident.score_vert1[k]:>6.3f}"
-            )
-        print(ident.verdict())
     else:
         export_vtu(basis, out / "modes.vtu")
-        print(basis.describe())
-    print(f"{args.model}: {info['dofs']} DOFs, {info['seconds']:.2f} s")
-    print(f"wrote {out}/modes.npz, modes.vtu, modes.uff")
-    return 0
 
 
 def _cmd_compare(args) -> int:
     from .compare import compare
 
-    result = compare(args.vehicle, Path(args.out), mesh_size=args.mesh_size, n_elements=args.elements)
+    with OutputFolder(args.out) as tmp:
+        result = compare(args.vehicle, tmp, mesh_size=args.mesh_size, n_elements=args.elements)
     for name, m in result["models"].items():
+        if m.get("refused"):
+            print(f"{name:<16} refused: {m['refused']}")
+            continue
         f = m["vert_bend_1_hz"]
-        print(
-            f"{name:<16} VERT-BEND-1 {'refused' if f is None else f'{f:8.4f} Hz'}  {m['dofs']:>7} DOFs  {m['seconds']:.2f} s"
-        )
+        print(f"{name:<16} VERT-BEND-1 {f:8.4f} Hz  {m['dofs']:>7} DOFs  {m['seconds']:.2f} s")
     print(f"wrote {args.out}/compare.json, compare.md, compare_frf.png, compare_mac.png")
     return 0
 
@@ -112,7 +134,6 @@ def _cmd_design(args) -> int:
     v.unit(name)
     speed = None if args.speed is None else speed_m_s(args.speed)
     rows, frfs, mr = design_rows(v, name, args.method, speed, refined=args.refined)
-    out = Path(args.out)
     fields = sorted({k for r in rows for k in r}, key=lambda k: (k != "scheme", k != "method", k))
 
     result = {
@@ -125,19 +146,35 @@ def _cmd_design(args) -> int:
         "target_mode_hz": mr.omega_r / (2 * np.pi),
         "designs": rows,
     }
-    write_csv(out / "designs.csv", rows, fields)
-    write_json(out / "designs.json", result)
     where = "in-phase input" if speed is None else f"{args.speed:g} km/h"
-    for output, fname in (("carbody_centre", "design_carbody.png"), (name, "design_equipment.png")):
-        atomic_write(
-            out / fname,
-            lambda p, o=output: schemes_at_speed(frfs, o, p, args.speed or 0, f"designs, {where}"),
+    with OutputFolder(args.out) as out:
+        write_csv(out / "designs.csv", rows, fields)
+        write_json(out / "designs.json", result)
+        for output, fname in (("carbody_centre", "design_carbody.png"), (name, "design_equipment.png")):
+            atomic_write(
+                out / fname,
+                lambda p, o=output: schemes_at_speed(
+                    frfs, o, p, args.speed or 0, f"{case.name}: mount designs, {where}"
+                ),
+            )
+    if args.write_vehicle:
+        from .vehicle_file import write_vehicle_file
+
+        row = next(r for r in rows if r["scheme"] == args.write_scheme)
+        mount = _mount_from_row(args.write_scheme, row)
+        write_vehicle_file(
+            case,
+            args.write_vehicle,
+            {name: mount},
+            f"{case.name} with the {args.write_scheme} mounts of equipment {name!r} designed by "
+            f"'carbody design --method {args.method}{' --refined' if args.refined else ''}' [D]",
         )
     print(
         f"{case.name}, equipment {name!r}: mu_e = {mr.mu_e:.4f}, mu' = {mr.mu_refined:.4f}, f_r = {mr.omega_r / 2 / np.pi:.3f} Hz"
     )
     print(
-        f"{'scheme':<15} {'k [kN/m]':>9} {'kb [kN/m]':>10} {'c [kNs/m]':>10} {'gamma':>7} {'zeta':>7} {'carbody':>9} {'equipment':>10}"
+        f"{'scheme':<15} {'k [kN/m]':>9} {'kb [kN/m]':>10} {'c [kNs/m]':>10} {'gamma':>7} {'zeta':>7} "
+        f"{'carbody':>9} {'bend band':>9} {'equipment':>10}"
     )
     for r in rows:
         kb = r.get("kb_per_mount_n_per_m")
@@ -151,8 +188,18 @@ def _cmd_design(args) -> int:
         f"per-mount values ({v.unit(name).n_mounts} mounts); FRF peaks in (m/s²)/m, {where}: carbody centre "
         "and equipment in 4–20 Hz, carbody centre in the bending band 0.7–1.6 f_r"
     )
-    print(f"wrote {out}/designs.csv, designs.json, design_carbody.png, design_equipment.png")
+    print(f"wrote {args.out}/designs.csv, designs.json, design_carbody.png, design_equipment.png")
+    if args.write_vehicle:
+        print(f"wrote {args.write_vehicle} (the vehicle with the {args.write_scheme} mounts)")
     return 0
+
+
+def _mount_from_row(kind: str, row: dict):
+    from coupling import KelvinVoigt, ThreeElement
+
+    if kind == "kelvin_voigt":
+        return KelvinVoigt(row["k_total_n_per_m"], row["c_total_ns_per_m"])
+    return ThreeElement(row["k_total_n_per_m"], row["c_total_ns_per_m"], row["kb_total_n_per_m"])
 
 
 def _cmd_ride(args) -> int:
@@ -171,7 +218,8 @@ def _cmd_ride(args) -> int:
         progress=not args.quiet,
         profile_csv=args.profile,
     )
-    ride.write(sweep, args.out, case.name)
+    with OutputFolder(args.out) as tmp:
+        ride.write(sweep, tmp, case.name)
     print(
         f"{case.name}: {sweep.settings['spectrum']}, {args.duration:g} s"
         + ("" if args.profile else f", seed {args.seed}")
@@ -200,6 +248,14 @@ def _cmd_sweep(args) -> int:
 
     study = load_study(args.study)
     out = Path(args.out or f"out/sweep/{study.name}")
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"--out {out}: is a file, not a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        (out / ".carbody-write-test").touch()
+        (out / ".carbody-write-test").unlink()
+    except OSError as exc:
+        raise ValueError(f"--out {out}: cannot write there ({exc.strerror})") from None
     n_cases = len(study.cases())
     print(
         f"study {study.name}: {n_cases} cases ({' x '.join(f'{len(v)} {k}' for k, v in study.axes.items())}), executor {args.executor}"
@@ -229,44 +285,90 @@ def _cmd_sweep(args) -> int:
     return 0 if result.failed == 0 else 1
 
 
+def _cmd_check(args) -> int:
+    from .check import check
+
+    kind, lines = check(args.file)
+    print(f"{args.file}: a valid {kind} file; resolved values (unit, provenance tag):")
+    for line in lines:
+        print("  " + line)
+    return 0
+
+
+OUT_POLICY = (
+    "Outputs go to a temporary folder and replace --out DIR as a whole when the run succeeds "
+    "(an interrupted or failed run leaves the previous outputs); DIR must be new, empty or "
+    "written by an earlier carbody run."
+)
+
+
 def build_parser() -> argparse.ArgumentParser:
+    from coupling.design import KINDS
+
+    from .carbody_models import MODELS
+    from .schema import TRACKS
+
+    fmt = argparse.ArgumentDefaultsHelpFormatter
     p = argparse.ArgumentParser(
         prog="carbody",
         description="Vertical ride of a railway vehicle with a flexible carbody and "
-        "underframe equipment on elastic mounts.",
+        "underframe equipment on elastic mounts. Exit codes: 0 done, 1 the run failed, "
+        "2 bad input, 130 interrupted.",
+        formatter_class=fmt,
     )
+    p.add_argument("--debug", action="store_true", help="show the traceback of an error")
     sub = p.add_subparsers(dest="command", required=True)
 
-    pp = sub.add_parser("paper", help="reproduce the seed paper's figures and tables")
-    pp.add_argument("--case", default="paper_set_a", help="vehicle file or shipped case name")
-    pp.add_argument("--out", default="out/paper", help="output folder (default out/paper)")
-    pp.add_argument("--quiet", action="store_true", help="no progress bar")
-    pp.set_defaults(func=_cmd_paper)
+    def command(name, help_text, func, out=None):
+        sp = sub.add_parser(
+            name,
+            help=help_text,
+            description=help_text,
+            formatter_class=fmt,
+            epilog=OUT_POLICY if out else None,
+        )
+        sp.set_defaults(func=func)
+        if out:
+            sp.add_argument("--out", default=out, help="output folder")
+        return sp
 
-    pr = sub.add_parser("refine", help="mesh refinement study of the carbody model (eb, timoshenko, shell)")
+    pp = command("paper", "reproduce the seed paper's figures and tables", _cmd_paper, "out/paper")
+    pp.add_argument("--case", default="paper_set_a", help="vehicle file or shipped case name")
+    pp.add_argument("--quiet", action="store_true", help="no progress bar")
+
+    pr = command("refine", "mesh refinement study of the carbody model", _cmd_refine, "out/refine")
     pr.add_argument("vehicle", nargs="?", default="paper_set_a", help="vehicle file or case name")
-    pr.add_argument("--model", default="eb", help="eb, timoshenko or shell")
+    pr.add_argument("--model", default="eb", choices=("eb", "timoshenko", "shell"), help="carbody model")
     pr.add_argument("--levels", type=int, default=4, help="number of refinement levels")
     pr.add_argument("--start", type=int, default=8, help="beam elements at the coarsest level")
     pr.add_argument(
         "--mesh-size", type=float, default=2.5, help="shell element size at the coarsest level [m]"
     )
-    pr.add_argument("--out", default="out/refine", help="output folder")
-    pr.set_defaults(func=_cmd_refine)
 
-    pd = sub.add_parser("design", help="absorber designs for an equipment's mounts")
+    pd = command("design", "absorber designs for an equipment's mounts", _cmd_design, "out/design")
     pd.add_argument("vehicle", help="vehicle file or case name")
     pd.add_argument("--equipment", default=None, help="equipment name (default: the first)")
-    pd.add_argument("--method", default="closed-form", help="closed-form, hinf or vehicle")
-    pd.add_argument("--speed", type=float, default=None, help="speed [km/h] of the time-lagged input")
+    pd.add_argument(
+        "--method", default="closed-form", choices=("closed-form", "hinf", "vehicle"), help="design method"
+    )
+    pd.add_argument(
+        "--speed", type=float, default=None, help="speed [km/h] of the time-lagged input (default: in phase)"
+    )
     pd.add_argument("--refined", action="store_true", help="free-free refinement (mu', reduced mass)")
-    pd.add_argument("--out", default="out/design", help="output folder")
-    pd.set_defaults(func=_cmd_design)
+    pd.add_argument(
+        "--write-vehicle",
+        default=None,
+        metavar="FILE",
+        help="write the vehicle file with the designed mounts",
+    )
+    pd.add_argument(
+        "--write-scheme", default="three_element", choices=KINDS, help="which design --write-vehicle writes"
+    )
 
-    pr2 = sub.add_parser("ride", help="RMS and Sperling over a speed range for each mount scheme")
+    pr2 = command("ride", "RMS and Sperling over a speed range for each mount scheme", _cmd_ride, "out/ride")
     pr2.add_argument("vehicle", help="vehicle file or case name")
     pr2.add_argument("--speeds", default="160:360:20", help="km/h: start:stop:step or a comma list")
-    pr2.add_argument("--track", default="fra5", help="fra1..fra6, german-low, german-high, china-ballastless")
+    pr2.add_argument("--track", default="fra5", choices=TRACKS, help="track spectrum")
     pr2.add_argument("--duration", type=float, default=60.0, help="record length [s]")
     pr2.add_argument("--seed", type=int, default=1, help="random seed of the track profile")
     pr2.add_argument(
@@ -274,52 +376,81 @@ def build_parser() -> argparse.ArgumentParser:
     )
     pr2.add_argument("--no-designs", action="store_true", help="only the schemes of the vehicle file")
     pr2.add_argument("--quiet", action="store_true", help="no progress bar")
-    pr2.add_argument("--out", default="out/ride", help="output folder")
-    pr2.set_defaults(func=_cmd_ride)
 
-    ps = sub.add_parser("sweep", help="run a parameter study (study file or shipped study name)")
+    ps = command("sweep", "run a parameter study (study file or shipped study name)", _cmd_sweep)
+    ps.epilog = (
+        "The study resumes in --out: finished cases are kept in cases.jsonl under an id of the whole "
+        "resolved case (vehicle, settings, outputs, code version), so an edited study computes what "
+        "changed; results.csv and the plots are rewritten atomically."
+    )
     ps.add_argument("study", help="study TOML or a shipped study (ride_speed_seed, mesh_refinement)")
-    ps.add_argument("--executor", default="local", help="serial, local (processes) or dask")
+    ps.add_argument(
+        "--executor", default="local", choices=("serial", "local", "dask"), help="where cases run"
+    )
     ps.add_argument("--scheduler", default=None, help="address of a running Dask scheduler")
     ps.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
-    ps.add_argument("--format", default="csv", help="results table: csv or parquet (needs pyarrow)")
+    ps.add_argument(
+        "--format", default="csv", choices=("csv", "parquet"), help="results table (parquet needs pyarrow)"
+    )
     ps.add_argument("--retry-failed", action="store_true", help="run again the cases that failed")
     ps.add_argument("--quiet", action="store_true", help="no progress bar")
     ps.add_argument("--out", default=None, help="output folder (default out/sweep/<study name>)")
-    ps.set_defaults(func=_cmd_sweep)
 
-    pm = sub.add_parser("modes", help="carbody modes: table, NPZ, VTU and UFF files")
+    pm = command("modes", "carbody modes: table, NPZ, VTU and UFF files", _cmd_modes, "out/modes")
     pm.add_argument("vehicle", help="vehicle file or case name")
-    pm.add_argument("--model", default="eb", help="eb (Hermite FE), timoshenko, shell or analytical")
+    pm.add_argument("--model", default="eb", choices=MODELS, help="carbody model")
     pm.add_argument("--n-modes", type=int, default=4, help="vertical modes to keep")
     pm.add_argument("--elements", type=int, default=32, help="beam elements (eb, timoshenko)")
     pm.add_argument("--mesh-size", type=float, default=0.625, help="shell element size [m]")
     pm.add_argument(
         "--mesh", default=None, help="shell from a quadrilateral mesh file (e.g. Gmsh .msh) via meshio"
     )
-    pm.add_argument("--out", default="out/modes", help="output folder")
-    pm.set_defaults(func=_cmd_modes)
 
-    pc = sub.add_parser("compare", help="Euler–Bernoulli vs Timoshenko vs shell carbody")
+    pc = command("compare", "Euler–Bernoulli vs Timoshenko vs shell carbody", _cmd_compare, "out/compare")
     pc.add_argument("vehicle", help="vehicle file or case name (with a [carbody.section] table)")
     pc.add_argument("--mesh-size", type=float, default=0.625, help="shell element size [m]")
     pc.add_argument("--elements", type=int, default=32, help="beam elements")
-    pc.add_argument("--out", default="out/compare", help="output folder")
-    pc.set_defaults(func=_cmd_compare)
+
+    pk = command("check", "validate a vehicle or study file and list its resolved values", _cmd_check)
+    pk.add_argument("file", help="vehicle or study TOML (or a shipped name)")
     return p
 
 
+#: Errors of the user's input: one message, exit code 2.
+USER_ERRORS = (
+    ValueError,
+    KeyError,
+    FileNotFoundError,
+    IsADirectoryError,
+    NotADirectoryError,
+    PermissionError,
+)
+
+
 def main(argv=None) -> int:
-    args = build_parser().parse_args(argv)
+    try:
+        args = build_parser().parse_args(argv)
+    except SystemExit as exc:  # argparse has printed its usage message (code 2) or the help (0)
+        return int(exc.code or 0)
     try:
         return args.func(args)
-    except (ValueError, KeyError, FileNotFoundError) as exc:
+    except USER_ERRORS as exc:
+        if args.debug:
+            raise
         msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
         print(f"carbody {args.command}: error: {msg}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print(f"carbody {args.command}: interrupted; no partial files were left", file=sys.stderr)
+        print(f"carbody {args.command}: interrupted; earlier outputs were left as they were", file=sys.stderr)
         return 130
+    except Exception as exc:  # a failure of the run itself, not of the input
+        if args.debug:
+            raise
+        print(
+            f"carbody {args.command}: failed: {type(exc).__name__}: {exc} (run with --debug for the traceback)",
+            file=sys.stderr,
+        )
+        return 1
 
 
 if __name__ == "__main__":

@@ -46,7 +46,9 @@ class Problem:
     def __str__(self) -> str:
         unit = unit_of(self.path.rsplit(".", 1)[-1].split("[")[0])
         if not self.has_value:
-            return f"{self.path}: {self.message}" + (f" ({unit})" if self.message == "missing" and unit else "")
+            return f"{self.path}: {self.message}" + (
+                f" ({unit})" if self.message == "missing" and unit else ""
+            )
         shown = repr(self.value) + (f" {unit}" if unit and unit != "-" else "")
         return f"{self.path} = {shown}: {self.message}"
 

@@ -228,9 +228,19 @@ def vehicle_rules(spec: VehicleFile) -> list[Problem]:
     lb, lw = spec.bogie.half_distance_m, spec.bogie.half_wheelbase_m
     out = []
     if not lb < half:
-        out.append(Problem("bogie.half_distance_m", f"puts the bogies outside the carbody (half length {half:g} m)", lb))
+        out.append(
+            Problem(
+                "bogie.half_distance_m", f"puts the bogies outside the carbody (half length {half:g} m)", lb
+            )
+        )
     if not lw < lb:
-        out.append(Problem("bogie.half_wheelbase_m", f"must be below bogie.half_distance_m = {lb:g} m (the bogies would overlap)", lw))
+        out.append(
+            Problem(
+                "bogie.half_wheelbase_m",
+                f"must be below bogie.half_distance_m = {lb:g} m (the bogies would overlap)",
+                lw,
+            )
+        )
     names = [e.name for e in spec.equipment]
     for i, e in enumerate(spec.equipment):
         if abs(e.xi_m) > half:
@@ -238,7 +248,13 @@ def vehicle_rules(spec: VehicleFile) -> list[Problem]:
         if names.count(e.name) > 1:
             out.append(Problem(f"equipment[{i}].name", "equipment names must be unique", e.name))
         if "original" in e.alternatives:
-            out.append(Problem(f"equipment[{i}].alternatives.original", "'original' names the [equipment.mount] scheme; choose another name", has_value=False))
+            out.append(
+                Problem(
+                    f"equipment[{i}].alternatives.original",
+                    "'original' names the [equipment.mount] scheme; choose another name",
+                    has_value=False,
+                )
+            )
     return out
 
 
@@ -348,23 +364,45 @@ def study_rules(spec: StudyFile) -> list[Problem]:
     axes = spec.axes.given()
     out = []
     if not axes:
-        out.append(Problem("axes", f"name at least one axis of {list(AxesSpec.model_fields)}", has_value=False))
+        out.append(
+            Problem("axes", f"name at least one axis of {list(AxesSpec.model_fields)}", has_value=False)
+        )
     n = 1
     for v in axes.values():
         n *= len(v)
     if n > MAX_CASES:
-        out.append(Problem("axes", f"{n} combinations; a study holds at most {MAX_CASES} cases", has_value=False))
+        out.append(
+            Problem("axes", f"{n} combinations; a study holds at most {MAX_CASES} cases", has_value=False)
+        )
     s = spec.settings
     for name in sorted(s.model_fields_set & set(axes)):
-        out.append(Problem(f"settings.{name}", f"{name} is an axis of this study; remove it from [settings]", getattr(s, name)))
+        out.append(
+            Problem(
+                f"settings.{name}",
+                f"{name} is an axis of this study; remove it from [settings]",
+                getattr(s, name),
+            )
+        )
     fe = s.modes == "fem" or "n_elements" in axes
     for name in ("n_elements", "n_modes"):
         if name in s.model_fields_set and not fe and name not in axes:
-            out.append(Problem(f"settings.{name}", "is used only with FE modes (modes = 'fem' or an n_elements axis)", getattr(s, name)))
+            out.append(
+                Problem(
+                    f"settings.{name}",
+                    "is used only with FE modes (modes = 'fem' or an n_elements axis)",
+                    getattr(s, name),
+                )
+            )
     timed = {"rms", "sperling", "sperling_line_sum"} & set(spec.outputs.collect)
     for name in ("duration_s", "dt_s", "seed"):
         if name in s.model_fields_set and not timed:
-            out.append(Problem(f"settings.{name}", "is used only by time-domain outputs (rms, sperling, sperling_line_sum)", getattr(s, name)))
+            out.append(
+                Problem(
+                    f"settings.{name}",
+                    "is used only by time-domain outputs (rms, sperling, sperling_line_sum)",
+                    getattr(s, name),
+                )
+            )
     return out
 
 
@@ -415,7 +453,10 @@ def _problem(root, err) -> Problem:
         if key in RENAMED:
             hint = f"; this key is ambiguous now: write {RENAMED[key]}"
         else:
-            hint = nearest(key, _valid_keys(root, loc[:-1])) or f"; valid keys: {', '.join(_valid_keys(root, loc[:-1]))}"
+            hint = (
+                nearest(key, _valid_keys(root, loc[:-1]))
+                or f"; valid keys: {', '.join(_valid_keys(root, loc[:-1]))}"
+            )
         return Problem(path, "unknown key" + hint, err["input"])
     if kind == "missing":
         return Problem(path, "missing", has_value=False)

@@ -155,7 +155,8 @@ def build_vehicle(spec: VehicleFile, basis: ModalBasis, name: str) -> Vehicle:
     """The SI vehicle of a validated file with the given carbody modes."""
     cb, bg = spec.carbody, spec.bogie
     equipment = tuple(
-        Equipment(e.name, e.mass_kg, e.xi_m, mount_of(e.mount, e.n_mounts), e.n_mounts) for e in spec.equipment
+        Equipment(e.name, e.mass_kg, e.xi_m, mount_of(e.mount, e.n_mounts), e.n_mounts)
+        for e in spec.equipment
     )
     return Vehicle(
         carbody=Carbody(cb.mass_kg, cb.pitch_inertia, cb.length_m, basis),
@@ -214,3 +215,68 @@ def speed_m_s(speed_kmh: float) -> float:
     if isinstance(speed_kmh, bool) or not isinstance(speed_kmh, int | float) or not speed_kmh > 0:
         raise ValueError(f"speed must be a positive number of km/h, got {speed_kmh!r}")
     return float(speed_kmh) * KMH
+
+
+def _toml_value(v) -> str:
+    import json
+
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int | float):
+        return repr(v)
+    if isinstance(v, str):
+        return json.dumps(v)  # a JSON string is a valid TOML basic string
+    if isinstance(v, list):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    raise TypeError(f"cannot write {v!r} to TOML")
+
+
+def _toml_tables(data: dict, name: str, lines: list, array: bool = False):
+    scalars = {
+        k: v
+        for k, v in data.items()
+        if not isinstance(v, dict | list) or (isinstance(v, list) and not (v and isinstance(v[0], dict)))
+    }
+    tables = {k: v for k, v in data.items() if k not in scalars}
+    if name:
+        lines.append(f"\n[[{name}]]" if array else f"\n[{name}]")
+    lines += [f"{k} = {_toml_value(v)}" for k, v in scalars.items()]
+    for k, v in tables.items():
+        sub = f"{name}.{k}" if name else k
+        if isinstance(v, list):
+            for item in v:
+                _toml_tables(item, sub, lines, array=True)
+        else:
+            _toml_tables(v, sub, lines)
+
+
+def mount_table(mount, n_mounts: int) -> dict:
+    """A mount table of the vehicle file (per-mount values) for a coupling mount."""
+    kind = {Rigid: "rigid", KelvinVoigt: "kelvin-voigt", ThreeElement: "three-element"}[type(mount)]
+    values = mount.values(n_mounts)
+    return {"type": kind, **{k: v for k, v in values.items() if "_per_mount_" in k}}
+
+
+def write_vehicle_file(case: VehicleCase, path, mounts: dict, note: str) -> Path:
+    """Write ``case``'s vehicle file with the mounts ``{equipment name: mount}`` replaced.
+
+    The mounts are written per mount (``k_per_mount_n_per_m``, ...); every other value is the
+    resolved value of the original file. ``note`` (e.g. how the mounts were designed) heads the
+    file beside the name of the original, which keeps the provenance of the other values.
+    """
+    from .output import write_text
+
+    data = case.spec.model_dump(exclude_none=True)
+    for e in data["equipment"]:
+        if e["name"] in mounts:
+            e["mount"] = mount_table(mounts[e["name"]], e["n_mounts"])
+        if not e.get("alternatives"):
+            e.pop("alternatives", None)
+    lines = [
+        f"# {note}",
+        f"# Written by carbody from {case.path}; the provenance of every other value is in that file.",
+    ]
+    _toml_tables(data, "", lines)
+    text = "\n".join(lines) + "\n"
+    tomllib.loads(text)  # what is written must read back
+    return write_text(Path(path), text)

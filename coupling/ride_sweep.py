@@ -100,7 +100,9 @@ def check_duration(spectrum: TrackSpectrum | None, speed_min_m_s: float, duratio
         raise ValueError(f"duration = {duration} s is shorter than one 5 s Sperling window")
 
 
-def synthetic_profile(spectrum: TrackSpectrum, speed_m_s: float, duration: float, seed, lam_band=None) -> Profile:
+def synthetic_profile(
+    spectrum: TrackSpectrum, speed_m_s: float, duration: float, seed, lam_band=None
+) -> Profile:
     """One periodic IFFT profile of exactly v·T metres (the record holds the spectrum line by line).
 
     Parameters

@@ -20,7 +20,9 @@ def paper_out(tmp_path_factory):
 def test_paper_writes_every_file(paper_out):
     for name in ("fig2.png", "fig12.png", "fig13.png", "frf_300kmh.csv", "summary.json", "report.md"):
         assert (paper_out / name).stat().st_size > 500, name
-    assert not list(paper_out.glob(".*"))  # no temporary files left
+    # no temporary files left, inside or beside the folder; only the marker of a carbody output
+    assert [p.name for p in paper_out.glob(".*")] == [".carbody-output"]
+    assert not list(paper_out.parent.glob(f".{paper_out.name}.*"))
 
 
 def test_paper_summary_contents(paper_out):
@@ -212,7 +214,7 @@ def test_ride_command_uses_alternative_mounts_of_the_vehicle_file(tmp_path):
 @pytest.mark.parametrize(
     ("extra", "message"),
     [
-        (["--track", "fra9"], "unknown track spectrum"),
+        (["--track", "fra9"], "invalid choice: 'fra9'"),
         (["--speeds", "0,300"], "positive number of km/h"),
         (["--duration", "2"], "too short"),
     ],
