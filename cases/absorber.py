@@ -61,8 +61,6 @@ def vehicle_peaks(vehicle: Vehicle, equipment: str, mount, speed_m_s, f_hz) -> d
     )
 
 
-
-
 @dataclass(frozen=True)
 class Table3:
     """Mount designs for one equipment unit and the vehicle FRF peaks they give."""

@@ -18,12 +18,10 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, ValidationError, model_validator
 
+from fem.beam import MAX_ELEMENTS as MAX_BEAM_ELEMENTS
+
 from .errors import InputError, Problem, nearest
 
-#: The most beam elements a carbody model accepts. The stiffness matrix's condition number
-#: grows as n⁴: beyond ~400 elements round-off (1e-8 at 400, 1e-6 at 1000, 2e-4 at 4000 in the
-#: first bending frequency) exceeds the discretisation error, which is 2e-8 at 64 elements.
-MAX_BEAM_ELEMENTS = 400
 #: Axis values of one study axis, and cases of one study: beyond these a file is a mistake.
 MAX_AXIS_VALUES = 10_000
 MAX_CASES = 100_000

@@ -133,7 +133,9 @@ def _against_vehicle(spec, case) -> list:
     cols = _columns(spec.outputs.collect, spec.outputs.points, case)
     for i, c in enumerate(spec.outputs.plot):
         if c not in cols:
-            out.append(Problem(f"outputs.plot[{i}]", f"not a column of this study; columns are {sorted(cols)}", c))
+            out.append(
+                Problem(f"outputs.plot[{i}]", f"not a column of this study; columns are {sorted(cols)}", c)
+            )
     return out
 
 

@@ -156,7 +156,9 @@ def assemble(vehicle: Vehicle) -> VehicleModel:
         d = a.copy()
         d[ie] -= 1.0
         mount = e.mount
-        if isinstance(mount, KelvinVoigt) or (isinstance(mount, ThreeElement) and not mount.has_maxwell_branch):
+        if isinstance(mount, KelvinVoigt) or (
+            isinstance(mount, ThreeElement) and not mount.has_maxwell_branch
+        ):
             element(d, mount.k, mount.c)
         elif isinstance(mount, ThreeElement):
             element(d, mount.k, 0.0)

@@ -21,6 +21,8 @@ import numpy as np
 import scipy.linalg as la
 from scipy.signal import lfilter
 
+from reduction.budget import check_fits
+
 from .assembly import VehicleModel
 from .checks import positive
 from .frf import output_rows
@@ -64,14 +66,6 @@ class TimeResponse:
 MAX_SETTLE_S = 120.0
 #: Number of time constants of the slowest pole left to decay in the lead-in (e^-5 < 1 %).
 SETTLE_TIME_CONSTANTS = 5.0
-
-
-def memory_budget_bytes() -> int:
-    """Largest working set of one time-domain run [bytes]: ``CARBODY_MEMORY_GB`` or 4 GiB."""
-    import os
-
-    gb = float(os.environ.get("CARBODY_MEMORY_GB", "4"))
-    return int(gb * 2**30)
 
 
 def settle_time(model: VehicleModel, *, max_s: float = MAX_SETTLE_S) -> float:
@@ -119,13 +113,11 @@ def check_record_size(n_t: int, n_states: int, n_outputs: int) -> None:
         Output channels.
     """
     need = n_t * (16 * n_states + 8 * (4 + 2 * n_outputs) + 64)
-    budget = memory_budget_bytes()
-    if need > budget:
-        raise ValueError(
-            f"a record of {n_t} samples with {n_states} states needs about {need / 2**30:.1f} GiB, "
-            f"above the budget of {budget / 2**30:.1f} GiB (CARBODY_MEMORY_GB): shorten the "
-            "duration or lengthen the time step"
-        )
+    check_fits(
+        f"a record of {n_t} samples with {n_states} states",
+        need,
+        "shorten the duration or lengthen the time step",
+    )
 
 
 class TimeSolver:

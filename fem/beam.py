@@ -19,6 +19,30 @@ import scipy.sparse as sp
 from skfem import Basis, BilinearForm, ElementLineHermite, MeshLine, asm
 from skfem.helpers import dd, ddot
 
+#: The most elements a beam model accepts. The condition number of K grows as n⁴: beyond ~400
+#: elements round-off exceeds the discretisation error in the first bending frequency (measured
+#: on the paper's carbody: 2e-8 at 64 elements, 1.8e-8 at 400, 1.4e-6 at 1000, 1.9e-4 at 4000).
+MAX_ELEMENTS = 400
+
+
+def check_elements(n_elements) -> int:
+    """``n_elements`` as int, refusing what is not an integer in 1 … :data:`MAX_ELEMENTS`.
+
+    Parameters
+    ----------
+    n_elements : int
+        Number of beam elements.
+    """
+    if isinstance(n_elements, bool) or int(n_elements) != n_elements or n_elements < 1:
+        raise ValueError(f"n_elements must be a positive integer, got {n_elements!r}")
+    if n_elements > MAX_ELEMENTS:
+        raise ValueError(
+            f"n_elements = {n_elements} is above {MAX_ELEMENTS}: the stiffness matrix's condition number "
+            "grows as n^4 and round-off would exceed the discretisation error (Hermite elements converge "
+            "at rate 4: 64 elements give the first bending frequency to 2e-8)"
+        )
+    return int(n_elements)
+
 
 def _check_positive(name: str, value: float, unit: str) -> float:
     value = float(value)
@@ -263,9 +287,7 @@ def assemble_beam(beam: Beam, n_elements: int = 32) -> BeamModel:
     -------
     BeamModel
     """
-    if int(n_elements) != n_elements or n_elements < 1:
-        raise ValueError(f"n_elements must be a positive integer, got {n_elements!r}")
-    mesh = MeshLine(_mesh_nodes(beam, int(n_elements)))
+    mesh = MeshLine(_mesh_nodes(beam, check_elements(n_elements)))
     basis = Basis(mesh, ElementLineHermite())
     # properties at quadrature points; element-interior points never sit on a breakpoint
     xq = np.asarray(basis.global_coordinates())[0]

@@ -329,9 +329,39 @@ def _assemble_panels(panels, wall: Wall, rho: float, scale: float):
     return ((K + K.T) * 0.5).tocsr(), ((M + M.T) * 0.5).tocsr(), nodes
 
 
-def assemble_shell(carbody: ShellCarbody, mesh_size: float) -> ShellModel:
-    """Assemble K and M of the shell carbody with panels of about ``mesh_size`` [m] elements."""
+#: The most DOFs a generated shell may have: the assembly alone holds ~3 kB of triplets per DOF.
+MAX_SHELL_DOFS = 4_000_000
+
+
+def estimated_dofs(carbody: ShellCarbody, mesh_size: float) -> int:
+    """DOFs of the shell :func:`assemble_shell` would build, counted from the geometry (no mesh).
+
+    Parameters
+    ----------
+    carbody : ShellCarbody
+    mesh_size : float
+        Element size [m].
+    """
     h = _check_positive("mesh_size", mesh_size, "m")
+    nx = _divisions(carbody.length, h)
+    widths = [float(np.linalg.norm(b - a)) for a, b in carbody.section.edges]
+    # Q9 panels: (2 nx + 1)(2 ns + 1) nodes each; shared edge nodes counted once
+    nodes = sum((2 * nx + 1) * (2 * _divisions(w, h)) for w in widths)
+    return 6 * nodes
+
+
+def assemble_shell(carbody: ShellCarbody, mesh_size: float) -> ShellModel:
+    """Assemble K and M of the shell carbody with panels of about ``mesh_size`` [m] elements.
+
+    A mesh whose DOF count (estimated first) exceeds :data:`MAX_SHELL_DOFS` is refused.
+    """
+    h = _check_positive("mesh_size", mesh_size, "m")
+    n_est = estimated_dofs(carbody, h)
+    if n_est > MAX_SHELL_DOFS:
+        raise ValueError(
+            f"mesh_size = {h} m gives about {n_est:,} DOFs, above the {MAX_SHELL_DOFS:,} a shell may have: "
+            "use a larger mesh size"
+        )
     panels = _panels(carbody, h)
     wall = carbody.wall
     rho = wall.density

@@ -21,7 +21,7 @@ import scipy.sparse as sp
 from skfem import Basis, BilinearForm, ElementLineP2, MeshLine, asm
 from skfem.helpers import d
 
-from .beam import Beam, BeamSegment, _check_positive, _mesh_nodes, element_coordinates
+from .beam import Beam, BeamSegment, _check_positive, _mesh_nodes, check_elements, element_coordinates
 
 
 @dataclass(frozen=True)
@@ -144,9 +144,7 @@ def assemble_timoshenko(beam: Beam, n_elements: int = 16) -> TimoshenkoModel:
         raise ValueError(
             "a Timoshenko beam needs TimoshenkoSegment segments (shear stiffness and rotary inertia)"
         )
-    if int(n_elements) != n_elements or n_elements < 1:
-        raise ValueError(f"n_elements must be a positive integer, got {n_elements!r}")
-    mesh = MeshLine(_mesh_nodes(beam, int(n_elements)))
+    mesh = MeshLine(_mesh_nodes(beam, check_elements(n_elements)))
     full = Basis(mesh, ElementLineP2())  # 3-point rule: exact for bending and inertia
     reduced = Basis(mesh, ElementLineP2(), intorder=2)  # 2-point rule for the shear term
     xf = np.asarray(full.global_coordinates())[0]

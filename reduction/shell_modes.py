@@ -7,8 +7,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from .basis import ModalBasis
+from .budget import check_fits
 from .identify import ModeIdentification, identify_modes
 from .modes import EigenSolution, solve_free_free
+from .solvers import pardiso_available
 
 
 @dataclass(frozen=True)
@@ -29,6 +31,14 @@ def solve_shell(model, n_elastic=20, *, solver="auto") -> ShellModes:
     required) and their labels; ``solver`` as in :func:`reduction.modes.solve_free_free`."""
     import time
 
+    n = model.stiffness.shape[0]
+    # measured: the factor of an 85k-DOF shell takes 0.48 GB with PARDISO, 1.6 GB with SuperLU
+    per_dof = 6e3 if pardiso_available() else 2e4
+    check_fits(
+        f"the modal solution of a {n:,}-DOF shell",
+        per_dof * n * max(1.0, n / 85e3) ** 0.3,
+        "coarsen the mesh (a larger mesh size)",
+    )
     t0 = time.perf_counter()
     sol = solve_free_free(model.stiffness, model.mass, n_elastic, expected_rigid=6, solver=solver)
     ident = identify_modes(
