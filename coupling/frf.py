@@ -33,7 +33,23 @@ class Extremum:
 
 
 def local_extrema(f, y, kind: str) -> list[Extremum]:
-    """Interior local maxima (``kind='max'``) or minima of y(f), refined by a parabola."""
+    """Interior local maxima (``kind='max'``) or minima of y(f), refined by a parabola.
+
+    Parameters
+    ----------
+    f : ndarray
+        Strictly increasing frequencies [Hz].
+    y : ndarray
+        Values at ``f`` (same length, finite).
+    kind : {'max', 'min'}
+    """
+    f, y = np.asarray(f, dtype=float), np.asarray(y, dtype=float)
+    if f.ndim != 1 or f.shape != y.shape:
+        raise ValueError(f"f and y must be 1-D arrays of one length, got shapes {f.shape} and {y.shape}")
+    if np.any(np.diff(f) <= 0) or not np.all(np.isfinite(y)):
+        raise ValueError("local extrema need strictly increasing frequencies and finite values")
+    if kind not in ("max", "min"):
+        raise ValueError(f"kind must be 'max' or 'min', got {kind!r}")
     s = y if kind == "max" else -y
     i = np.flatnonzero((s[1:-1] > s[:-2]) & (s[1:-1] >= s[2:])) + 1
     out = []
@@ -152,9 +168,10 @@ def input_vector(model: VehicleModel, omega: np.ndarray, speed_m_s: float | None
 
 
 def _check_f(f_hz) -> np.ndarray:
+    # f = 0 is the static limit (every pole is off the origin), so it is allowed
     f = np.atleast_1d(np.asarray(f_hz, dtype=float))
-    if f.ndim != 1 or f.size == 0 or np.any(~np.isfinite(f)) or np.any(f <= 0):
-        raise ValueError("f_hz must be a 1-D array of positive finite frequencies (Hz)")
+    if f.ndim != 1 or f.size == 0 or np.any(~np.isfinite(f)) or np.any(f < 0):
+        raise ValueError("f_hz must be a 1-D array of non-negative finite frequencies (Hz)")
     return f
 
 

@@ -40,10 +40,17 @@ def test_paper_summary_contents(paper_out):
         len(s["filter_300kmh_hz"]["carbody_bounce"]) == 5 and len(s["filter_300kmh_hz"]["bogie_pitch"]) == 2
     )
     assert s["filter_300kmh_hz"]["carbody_pitch"][1] == pytest.approx(9.5238, abs=1e-3)
+    # the summary's parabola-refined peaks against a dense grid computed here
+    from cases.vehicle_file import load_vehicle
+    from coupling import assemble, frequency_response
+
+    f = np.arange(4.0, 20.0, 2e-4)
     for case in ("paper_set_a", "paper_set_b"):
+        frf = frequency_response(assemble(load_vehicle(case).vehicle), f, speed_m_s=300 / 3.6)
         for out in ("carbody_centre", "equipment"):
-            p = s["frf_300kmh"][case][out]
-            assert 4.0 <= p["peak_hz"] <= 20.0 and p["peak"] > 0
+            p, y = s["frf_300kmh"][case][out], frf.magnitude(out)
+            assert p["peak"] == pytest.approx(y.max(), rel=1e-5)
+            assert p["peak_hz"] == pytest.approx(f[np.argmax(y)], abs=1e-3)
     # the 300 km/h equipment resonance sits near the in-phase elastic lower peak, amplified
     assert (
         s["frf_300kmh"]["paper_set_a"]["equipment"]["peak"]

@@ -151,7 +151,12 @@ def test_vehicle_designs_lower_the_300kmh_equipment_peak(set_a):
         mount, _design, _ = D.design_mount(v, "equipment", kind, refined=True)
         assert obj(mount) < 0.8 * original
         tuned = D.tune_vehicle(obj, kind)
-        assert tuned.peak <= tuned.start_peak
+        # the reported optimum is the objective's value at the returned mount, and lower than
+        # every closed-form design of either kind
+        assert obj(tuned.mount) == pytest.approx(tuned.peak, rel=1e-9)
+        for k in D.KINDS:
+            for refined in (False, True):
+                assert tuned.peak < obj(D.design_mount(v, "equipment", k, refined=refined)[0])
         assert tuned.n_evaluations > 10
 
 
@@ -208,7 +213,10 @@ def test_design_mounts_change_the_vehicle(set_a):
     v = set_a.vehicle
     mount, design, _mr = D.design_mount(v, "equipment", "three_element", "hinf")
     m = assemble(v.with_mount(mount))
-    frf = frequency_response(m, np.linspace(5, 15, 200))
+    f = np.linspace(5, 15, 2000)
+    frf, original = frequency_response(m, f), frequency_response(assemble(v), f)
     assert "equipment damper node" in m.dofs
-    assert frf.peak("equipment").value > 0
+    # the designed absorber lowers both in-phase peaks of the fitted original mount by a third or more
+    for out in ("carbody_centre", "equipment"):
+        assert frf.peak(out).value < 0.75 * original.peak(out).value
     assert isinstance(mount, ThreeElement) and mount.kb / mount.k == pytest.approx(design.alpha)

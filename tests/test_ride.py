@@ -35,8 +35,6 @@ def test_sperling_tone_formula_and_table():
     assert np.allclose(sperling_tone(0.3, f), ref, atol=1e-4)
     lat = [2.2699, 2.4328, 2.6075, 2.7946, 2.8059, 2.7775, 2.5478, 2.3828, 1.9355, 1.7705]
     assert np.allclose(sperling_tone(0.3, [0.5, 1, 2, 4, 5.8, 6, 8, 10, 20, 30], "lateral"), lat, atol=1e-4)
-    # the three unit systems are one formula: 0.896·100^0.3 and 0.896·981^0.3
-    assert 0.896 * 100**0.3 == pytest.approx(3.5670, abs=1e-4)
 
 
 def test_sperling_of_a_pure_tone_by_line_sum_and_filter():

@@ -1,6 +1,7 @@
 """Parameter studies: executors (serial, local processes, Dask), resume, failures, modal cache."""
 
 import json
+import os
 
 import numpy as np
 import pytest
@@ -85,7 +86,7 @@ def test_local_processes_equal_the_serial_run(tmp_path, study_file, serial_rows)
     with make_executor("local", workers=2) as ex:
         res = run_study(load_study(study_file), tmp_path / "local", executor=ex, progress=False)
     _same(serial_rows, {r["case_id"]: r for r in res.rows})
-    assert len({r["pid"] for r in res.rows}) >= 1
+    assert all(r["pid"] != os.getpid() for r in res.rows)  # the cases ran in the worker processes
 
 
 def test_dask_local_cluster_equals_the_serial_run(tmp_path, study_file, serial_rows):

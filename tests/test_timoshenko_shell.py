@@ -167,14 +167,12 @@ def test_shell_basis_for_the_vehicle_and_mac_against_the_beam():
     basis = shell_modal_basis(m, sm, points={"centre": 0.0, "seat": 8.75})
     assert basis.labels[0] == "VERT-BEND-1"
     assert basis.point("centre")[0] > 0  # sign rule
-    beam = timoshenko_uniform(L, 1.0, 1.0, 1.0, 1.0)
     from reduction.identify import beam_bending_shapes
 
     Y = beam_bending_shapes(basis.xi + L / 2, L, 1)
     assert mac(basis.shapes[:, :1], Y)[0, 0] > 0.98
     with pytest.raises(ValueError, match="no slopes"):
         basis.at([0.1234])
-    assert beam.length == L
 
 
 def test_richardson_recovers_a_known_limit_and_rate():

@@ -57,7 +57,7 @@ def test_vehicle_geometry_errors(set_a):
     with pytest.raises(ValueError, match=r"speed .*m/s"):
         frequency_response(assemble(v), [1.0, 2.0], speed_m_s=0.0)
     with pytest.raises(ValueError, match="f_hz"):
-        frequency_response(assemble(v), [0.0, 1.0])
+        frequency_response(assemble(v), [-1.0, 1.0])
 
 
 def test_carbody_refuses_rigid_modes_and_wrong_length():
