@@ -455,6 +455,8 @@ def _problem(root, err) -> Problem:
                 nearest(key, _valid_keys(root, loc[:-1]))
                 or f"; valid keys: {', '.join(_valid_keys(root, loc[:-1]))}"
             )
+        if isinstance(err["input"], dict):
+            return Problem(path, "unknown table" + hint, has_value=False)
         return Problem(path, "unknown key" + hint, err["input"])
     if kind == "missing":
         return Problem(path, "missing", has_value=False)
