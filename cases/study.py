@@ -188,7 +188,9 @@ def load_study(path) -> Study:
 
 
 @functools.lru_cache(maxsize=8)
-def _vehicle_case(vehicle: str):
+def _vehicle_case(vehicle: str, fingerprint: str):
+    """The study's vehicle, read once per process; ``fingerprint`` (of the study, which covers the
+    vehicle file's content) keys the cache, so an edited file is read again."""
     from .vehicle_file import load_vehicle
 
     return load_vehicle(vehicle)
@@ -226,7 +228,7 @@ def _fe_modes(case, n_elements: int, n_modes: int, cache_dir):
 def _vehicle_for(study: Study, params: dict, cache_dir):
     from coupling import design as D
 
-    case = _vehicle_case(study.vehicle)
+    case = _vehicle_case(study.vehicle, study.fingerprint)
     s = {**study.settings, **params}
     v = case.vehicle
     if s["modes"] == "fem" or "n_elements" in params:

@@ -201,3 +201,35 @@ def test_sweep_command(tmp_path, study_file, capsys):
     assert main(["sweep", str(study_file), "--executor", "serial", "--quiet", "--out", str(out)]) == 0
     assert "ran 0 cases (0 failed), 8 already done" in capsys.readouterr().out
     assert len(read_written(out / "cases.jsonl")) == 8
+
+
+def test_an_edited_study_reruns_what_changed_and_keeps_the_rest(tmp_path):
+    from importlib import resources
+
+    vehicle = tmp_path / "v.toml"
+    text = (resources.files("cases") / "vehicles" / "paper_set_a.toml").read_text()
+    vehicle.write_text(text)
+    study = tmp_path / "s.toml"
+    body = STUDY.replace('vehicle = "paper_set_a"', 'vehicle = "v.toml"').replace("seed = [1, 2]", "seed = [1]")
+    study.write_text(body)
+    out = tmp_path / "out"
+    first = run_study(load_study(study), out, progress=False)
+    assert first.ran == 4
+    # a comment and the plot list do not change a result: everything is kept
+    study.write_text(body.replace('plot = ["rms_carbody_centre"]', "plot = []  # none"))
+    assert run_study(load_study(study), out, progress=False).ran == 0
+    # a new axis value runs only the new cases
+    study.write_text(body.replace("speed_kmh = [200, 300]", "speed_kmh = [200, 300, 250]"))
+    assert run_study(load_study(study), out, progress=False).ran == 2
+    # an edited vehicle value reruns every case, with new numbers
+    vehicle.write_text(text.replace("structural_damping_ratio = 0.02", "structural_damping_ratio = 0.05"))
+    again = run_study(load_study(study), out, progress=False)
+    assert again.ran == 6 and again.skipped == 0
+    old = {(r["speed_kmh"], r["mount"]): r for r in first.rows}
+    for r in again.rows:
+        key = (r["speed_kmh"], r["mount"])
+        if key in old:
+            assert r["rms_carbody_centre"] != old[key]["rms_carbody_centre"]
+    # an edited setting reruns too
+    study.write_text(body.replace("duration_s = 10.0", "duration_s = 12.0"))
+    assert run_study(load_study(study), out, progress=False).ran == 4
