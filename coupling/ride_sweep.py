@@ -100,6 +100,35 @@ def check_duration(spectrum: TrackSpectrum | None, speed_min_m_s: float, duratio
         raise ValueError(f"duration = {duration} s is shorter than one 5 s Sperling window")
 
 
+#: Upper end of the vertical ride band [Hz] the track input should reach (Sperling, ISO Wb).
+RIDE_BAND_TOP_HZ = 20.0
+
+
+def warn_uncovered_band(spectrum: TrackSpectrum, speeds_m_s, lam_band=None) -> None:
+    """Warn for each speed at which the spectrum's shortest wavelength excites less than the ride
+    band (v / λ_min < :data:`RIDE_BAND_TOP_HZ`): the indices then miss the input above it.
+
+    Parameters
+    ----------
+    spectrum : TrackSpectrum
+    speeds_m_s : sequence of float
+        Speeds [m/s].
+    lam_band : (float, float), optional
+        Wavelength band [m] (default: the spectrum's validity band).
+    """
+    import warnings
+
+    lo = spectrum.band(lam_band)[0]
+    for v in np.atleast_1d(speeds_m_s):
+        if v / lo < RIDE_BAND_TOP_HZ:
+            warnings.warn(
+                f"at {v * 3.6:.0f} km/h the {spectrum.name} spectrum (shortest wavelength {lo} m) excites only "
+                f"up to {v / lo:.1f} Hz, below the {RIDE_BAND_TOP_HZ:g} Hz top of the ride band: the ride "
+                "indices miss the track input above it",
+                stacklevel=3,
+            )
+
+
 def synthetic_profile(
     spectrum: TrackSpectrum, speed_m_s: float, duration: float, seed, lam_band=None
 ) -> Profile:
@@ -206,6 +235,8 @@ def ride_sweep(
     if profile is None and spectrum is None:
         raise ValueError("give a track spectrum or a profile")
     check_duration(None if profile is not None else spectrum, speeds.min(), duration, lam_band)
+    if profile is None:
+        warn_uncovered_band(spectrum, speeds, lam_band)
     lo, hi = spectrum.band(lam_band) if profile is None else (None, None)
     first = next(iter(schemes.values()))
     if points is None:

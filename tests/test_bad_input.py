@@ -458,3 +458,17 @@ def test_api_refuses_arrays_it_cannot_use(call, pattern):
     model = assemble(load_vehicle("paper_set_a").vehicle)
     with pytest.raises((ValueError, KeyError), match=pattern):
         call(frequency_response, model)
+
+
+def test_a_speed_whose_input_misses_the_ride_band_is_warned():
+    from coupling.ride_sweep import warn_uncovered_band
+    from coupling.track import track_spectrum
+
+    spectrum = track_spectrum("fra5")  # shortest wavelength 1.524 m
+    with pytest.warns(UserWarning, match=r"at 80 km/h .* excites only up to 14.6 Hz"):
+        warn_uncovered_band(spectrum, [80 / 3.6])
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        warn_uncovered_band(spectrum, [160 / 3.6, 300 / 3.6])  # 29 Hz and up: no warning
