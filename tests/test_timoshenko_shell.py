@@ -8,6 +8,7 @@ import scipy.sparse.linalg as spla
 from skfem import Basis, ElementQuad2, MeshQuad
 
 from cases.cli import main
+from cases.vehicle_file import load_vehicle
 from fem import assemble_timoshenko, timoshenko_uniform
 from fem.sections import box_section, car_section
 from fem.shell import (
@@ -241,7 +242,7 @@ def test_refine_command_for_timoshenko_and_shell(tmp_path):
     assert all(lv["mac_vert_bend_1_vs_finest"] > 0.99 for lv in s["levels"])
 
 
-def test_shell_mesh_export_and_gmsh_import_round_trip(tmp_path):
+def test_shell_mesh_export_and_gmsh_import_round_trip(tmp_path, capsys):
     import meshio
 
     from fem.shell import assemble_shell_mesh, shell_mesh
@@ -275,3 +276,30 @@ def test_shell_mesh_export_and_gmsh_import_round_trip(tmp_path):
         == 0
     )
     assert (out / "modes.npz").is_file()
+    # the modes come from the file's car-section mesh, not from the vehicle's generated box
+    printed = capsys.readouterr().out
+    assert f"shell from {tmp_path / 'car.msh'}: {m.n_dofs} DOFs" in printed
+    from cases.carbody_models import shell_carbody
+
+    assert assemble_shell(shell_carbody(load_vehicle("paper_set_a")), 0.625).n_dofs != m.n_dofs
+
+
+def test_compare_reports_a_refused_model_and_runs_the_others(tmp_path, capsys):
+    import json
+    from importlib import resources
+
+    text = (resources.files("cases") / "vehicles" / "paper_set_a.toml").read_text()
+    p = tmp_path / "thin.toml"
+    # a thin tube with no stiff walls: the shell has no clean first vertical bending mode
+    p.write_text(
+        text.replace("wall_thickness_m = 0.12", "wall_thickness_m = 0.02").replace(
+            "wall_bending_factor = 10.0", "wall_bending_factor = 1.0"
+        )
+    )
+    out = tmp_path / "cmp"
+    assert main(["compare", str(p), "--mesh-size", "1.25", "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    models = json.loads((out / "compare.json").read_text())["models"]
+    assert models["shell"].get("refused") and "shell" in printed and "refused" in printed
+    assert models["euler_bernoulli"]["vert_bend_1_hz"] == pytest.approx(10.2917, rel=1e-4)
+    assert models["timoshenko"]["vert_bend_1_hz"] > 0
