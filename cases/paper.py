@@ -29,7 +29,7 @@ from reduction.io import atomic_write
 
 from . import absorber, plots, report
 from .output import write_json, write_text
-from .vehicle_file import VehicleCase, load_vehicle, speed_m_s
+from .vehicle_file import VehicleCase, carbody_model, load_vehicle, speed_m_s
 
 DEFAULT_CASE = "paper_set_a"
 OTHER_CASES = ("paper_set_b",)
@@ -201,6 +201,7 @@ def reproduce(out_dir="out/paper", case=DEFAULT_CASE, others=OTHER_CASES, progre
         },
         "paper_stated": default.paper.model_dump(exclude_none=True),
         "cases": {n: {"description": c.description, "file": c.path.name} for n, c in cases.items()},
+        "carbody_model": carbody_model(default.spec, default.vehicle.carbody.modes),
     }
     steps.update()
 

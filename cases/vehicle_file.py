@@ -151,6 +151,19 @@ def carbody_modes(cb: CarbodySpec, points: dict) -> ModalBasis:
     return beam_modal_basis(model, mt.n_modes, points=points, damping_ratio=zeta)
 
 
+def carbody_model(spec: VehicleFile, basis: ModalBasis) -> dict:
+    """What the carbody model was, for summaries: source, modes kept, mesh, DOFs, frequencies [Hz]."""
+    mt = spec.carbody.modes
+    out = {"source": mt.source, "n_modes": int(basis.n_modes)}
+    if mt.source == "eb":
+        n = mt.n_elements or DEFAULT_ELEMENTS
+        out.update(n_elements=n, dofs=2 * (n + 1))
+    else:
+        out["dofs"] = 0
+    out["f_hz"] = [float(f) for f in basis.f_hz]
+    return out
+
+
 def build_vehicle(spec: VehicleFile, basis: ModalBasis, name: str) -> Vehicle:
     """The SI vehicle of a validated file with the given carbody modes."""
     cb, bg = spec.carbody, spec.bogie

@@ -101,18 +101,18 @@ VEHICLE_CASES = {
     "mount outside": ("xi_m = 0.0", "xi_m = 20.0", r"equipment\[0\].xi_m = 20.0 m: lies outside the carbody"),
     "missing field": ("half_wheelbase_m = 1.25", "", r"bogie.half_wheelbase_m: missing \(m\)"),
     "unknown mode source": (
-        'source = "analytical"',
+        'source = "eb"',
         'source = "fe"',
         r"carbody.modes.source = 'fe': .*'analytical'",
     ),
     "elements with analytical modes": (
-        "# n_elements = 32",
-        "n_elements = 32",
+        'source = "eb"',
+        'source = "analytical"',
         r"n_elements is used only by the FE beam",
     ),
     "too many beam elements": (
-        'source = "analytical"                #',
-        'source = "eb"\nn_elements = 7000 #',
+        "n_elements = 32 ",
+        "n_elements = 7000 ",
         r"carbody.modes.n_elements = 7000: .*less than or equal to 400",
     ),
     "damping ratio above 1": (

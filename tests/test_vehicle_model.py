@@ -210,7 +210,7 @@ def test_300kmh_minima_coincide_with_bounce_filter_frequencies(set_a):
     assert np.allclose(
         frf.magnitude("carbody_centre")[::50],
         factor * inphase.magnitude("carbody_centre"),
-        rtol=1e-9,
+        rtol=1e-6,  # exact for a symmetric carbody; the FE beam's modes are symmetric to ~1e-7
         atol=1e-9,
     )
 
@@ -229,3 +229,26 @@ def test_fe_modes_swap_in_one_line_gives_the_same_vehicle(set_a):
     b = fig2(fe_case).peak_frequencies()
     for key in a:
         assert b[key] == pytest.approx(a[key], rel=1e-4)
+
+
+@pytest.mark.parametrize("name", ["paper_set_a", "paper_set_b"])
+def test_shipped_cases_run_on_the_scikit_fem_beam_and_match_the_analytical_modes(name, tmp_path):
+    from importlib import resources
+
+    from cases.vehicle_file import load_vehicle
+    from coupling import assemble, frequency_response
+
+    fe = load_vehicle(name)
+    assert fe.spec.carbody.modes.source == "eb"
+    text = (resources.files("cases") / "vehicles" / f"{name}.toml").read_text()
+    p = tmp_path / "analytical.toml"
+    p.write_text(
+        text.replace('source = "eb"', 'source = "analytical"').replace("n_elements = 32", "# n_elements = 32")
+    )
+    exact = load_vehicle(p)
+    f = np.linspace(0.1, 25.0, 3000)
+    a = frequency_response(assemble(exact.vehicle), f, speed_m_s=300 / 3.6).values
+    b = frequency_response(assemble(fe.vehicle), f, speed_m_s=300 / 3.6).values
+    err = np.max(np.abs(a - b)) / np.max(np.abs(a))
+    assert err < 1e-5
+    assert err > 0  # two computations: the FE beam is not the analytical basis under another name
