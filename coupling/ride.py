@@ -28,15 +28,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from .assembly import VehicleModel
-from .checks import positive
+from .checks import positive, signal
 from .frf import displacement_response, output_rows
 
 # --- RMS / PSD method -------------------------------------------------------------------------
 
 
 def rms(a) -> float:
-    """Root mean square of a signal."""
-    a = np.asarray(a, dtype=float)
+    """Root mean square of a signal ``a`` (1-D, finite, not empty)."""
+    a = signal("signal", a)
     return float(np.sqrt(np.mean(a**2)))
 
 
@@ -223,8 +223,11 @@ def sperling_filter(a, fs, direction="vertical", skip=0) -> float:
     from scipy.signal import lfilter
 
     fs = positive("fs", fs, "Hz")
+    a = signal("acceleration", a)
+    if isinstance(skip, bool) or int(skip) != skip or not 0 <= skip < a.size:
+        raise ValueError(f"skip must be a whole number of samples in 0 … {a.size - 1}, got {skip!r}")
     bz, az = _sperling_filter_coeffs(fs, direction)
-    aw = lfilter(bz, az, np.asarray(a, dtype=float))
+    aw = lfilter(bz, az, a)
     return float((np.sqrt(2) * 100 * rms(aw[int(skip) :])) ** 0.3)
 
 

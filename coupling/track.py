@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .checks import positive
+from .checks import positive, signal
 
 CM2 = 1e-4  # m² per cm²
 
@@ -377,6 +377,9 @@ def wheelset_inputs(profile: Profile, wheelset_xi, speed_m_s, t) -> np.ndarray:
     rear wheelset starts at the profile's first point.
     """
     v = positive("speed", speed_m_s, "m/s")
-    xi = np.asarray(wheelset_xi, dtype=float)
-    x = profile.x[0] + v * np.asarray(t, dtype=float)[None, :] + (xi - xi.min())[:, None]
+    xi = signal("wheelset_xi", wheelset_xi)
+    t = signal("t", t)
+    if np.any(np.diff(t) < 0):
+        raise ValueError("t must be non-decreasing times [s]")
+    x = profile.x[0] + v * t[None, :] + (xi - xi.min())[:, None]
     return profile.at(x)

@@ -453,6 +453,7 @@ def test_time_records_beyond_the_memory_budget_are_refused(monkeypatch):
     ],
 )
 def test_api_refuses_arrays_it_cannot_use(call, pattern):
+    """Frequency responses refuse NaN, 2-D and negative inputs and unsorted peak searches."""
     from coupling import assemble, frequency_response
 
     model = assemble(load_vehicle("paper_set_a").vehicle)
@@ -472,3 +473,29 @@ def test_a_speed_whose_input_misses_the_ride_band_is_warned():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         warn_uncovered_band(spectrum, [160 / 3.6, 300 / 3.6])  # 29 Hz and up: no warning
+
+
+@pytest.mark.parametrize(
+    ("call", "pattern"),
+    [
+        (lambda: __import__("coupling.ride", fromlist=["rms"]).rms([]), r"signal must be a 1-D array"),
+        (lambda: __import__("coupling.ride", fromlist=["rms"]).rms([1.0, np.nan]), r"signal holds NaN"),
+        (lambda: __import__("coupling.ride", fromlist=["x"]).sperling_filter(np.ones(100), 1000.0, skip=200), r"skip must be"),
+        (lambda: __import__("coupling.ride", fromlist=["x"]).sperling_filter(np.ones(100), 0.0), r"fs .*Hz"),
+    ],
+)
+def test_ride_indices_refuse_signals_they_cannot_use(call, pattern):
+    with pytest.raises(ValueError, match=pattern):
+        call()
+
+
+def test_wheelset_inputs_refuse_unsorted_or_non_finite_times():
+    from coupling.track import synthesize_ifft, track_spectrum, wheelset_inputs
+
+    prof = synthesize_ifft(track_spectrum("fra5"), 1000.0, 0.25, seed=1)
+    xi = [10.0, 7.5, -7.5, -10.0]
+    assert wheelset_inputs(prof, xi, 50.0, np.arange(10) * 0.01).shape == (4, 10)
+    with pytest.raises(ValueError, match="non-decreasing"):
+        wheelset_inputs(prof, xi, 50.0, [0.0, 0.2, 0.1])
+    with pytest.raises(ValueError, match="t holds NaN"):
+        wheelset_inputs(prof, xi, 50.0, [0.0, np.nan])
