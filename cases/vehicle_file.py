@@ -134,8 +134,9 @@ def mount_of(spec: MountSpec, n_mounts: int):
 def station_points(spec: VehicleFile) -> dict:
     """Named carbody stations ξ [m] where the modes are sampled: centre, secondary seats, mounts."""
     lb = spec.bogie.half_distance_m
-    points = {"carbody_centre": 0.0, "secondary_1": lb, "secondary_2": -lb}
-    points.update({f"mount_{e.name}": e.xi_m for e in spec.equipment})
+    s1, s2 = Vehicle.SECONDARY_STATIONS
+    points = {"carbody_centre": 0.0, s1: lb, s2: -lb}
+    points.update({f"mount_{e.name}": e.xi_m for e in spec.equipment})  # Equipment.station
     return points
 
 

@@ -112,10 +112,11 @@ def assemble(vehicle: Vehicle) -> VehicleModel:
     M, C, K = np.zeros((n, n)), np.zeros((n, n)), np.zeros((n, n))
     Kw, Cw = np.zeros((n, 4)), np.zeros((n, 4))
 
-    def carbody_row(xi):
+    def carbody_row(xi, station):
+        # the station's own values: on a 3-D carbody the mean of its left and right points
         row = np.zeros(n)
         row[0], row[1] = 1.0, xi
-        row[2 : 2 + nm] = modes.at(xi)[0]
+        row[2 : 2 + nm] = modes.station(station, xi)
         return row
 
     def element(d, k, c):
@@ -134,7 +135,7 @@ def assemble(vehicle: Vehicle) -> VehicleModel:
     for j, xi_b in enumerate((lb, -lb)):
         iz, ith = i_bogie + 2 * j, i_bogie + 2 * j + 1
         M[iz, iz], M[ith, ith] = vehicle.bogie.mass, vehicle.bogie.pitch_inertia
-        d = carbody_row(xi_b)
+        d = carbody_row(xi_b, Vehicle.SECONDARY_STATIONS[j])
         d[iz] -= 1.0
         element(d, sec.stiffness, sec.damping)
         for s in (lw, -lw):
@@ -147,7 +148,7 @@ def assemble(vehicle: Vehicle) -> VehicleModel:
 
     # equipment
     for e in vehicle.equipment:
-        a = carbody_row(e.xi)
+        a = carbody_row(e.xi, e.station)
         if e.is_rigid:
             M[:] += e.mass * np.outer(a, a)
             continue

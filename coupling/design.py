@@ -60,7 +60,7 @@ def mass_ratio(vehicle: Vehicle, equipment: str, mode: int = 0) -> MassRatio:
     basis = body.modes.scaled_to_modal_mass(body.mass)
     if not 0 <= mode < basis.n_modes:
         raise ValueError(f"mode index {mode} out of range: the carbody has {basis.n_modes} elastic modes")
-    phi = float(basis.at([unit.xi])[0, mode])
+    phi = float(basis.station(unit.station, unit.xi)[mode])
     mu = unit.mass / body.mass
     mu_r, m_red = dva.free_free_mass_ratio(unit.mass, body.mass, phi)
     return MassRatio(phi, mu, mu * phi**2, mu_r, m_red, float(basis.omega[mode]))

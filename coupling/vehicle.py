@@ -134,6 +134,11 @@ class Equipment:
         object.__setattr__(self, "xi", float(self.xi))
 
     @property
+    def station(self) -> str:
+        """Name of the carbody station of this unit's mounts in a :class:`ModalBasis`."""
+        return f"mount_{self.name}"
+
+    @property
     def is_rigid(self) -> bool:
         return isinstance(self.mount, Rigid)
 
@@ -196,6 +201,9 @@ class Vehicle:
         object.__setattr__(self, "bogie_half_distance", lb)
         object.__setattr__(self, "half_wheelbase", lw)
         object.__setattr__(self, "equipment", eq)
+
+    #: Names of the secondary-spring stations (bogie 1 at +l_b, bogie 2 at −l_b) in a ModalBasis.
+    SECONDARY_STATIONS = ("secondary_1", "secondary_2")
 
     @property
     def wheelset_xi(self) -> np.ndarray:

@@ -53,6 +53,11 @@ class ModalBasis:
         Named positions ξ [m] (suspension seats, mounts, outputs); each is a station.
     source : dict
         JSON-serialisable description of where the modes come from (model, mesh size, ...).
+    point_values : dict of str to ndarray, optional
+        Mode-shape values (n_modes,) at named points that are not on the centre line, e.g. the
+        mean of a left/right pair of secondary springs on a shell's floor. A named point with
+        such values answers :meth:`point` and :meth:`station` with them instead of the
+        centre-line shape.
     """
 
     f_hz: np.ndarray
@@ -65,6 +70,7 @@ class ModalBasis:
     slopes: np.ndarray | None = None
     points: dict = field(default_factory=dict)
     source: dict = field(default_factory=dict)
+    point_values: dict = field(default_factory=dict)
 
     def __post_init__(self):
         f = np.atleast_1d(np.asarray(self.f_hz, dtype=float))
@@ -106,6 +112,15 @@ class ModalBasis:
         object.__setattr__(self, "damping_ratio", zeta)
         object.__setattr__(self, "labels", tuple(str(s) for s in self.labels))
         object.__setattr__(self, "points", {str(k): float(v) for k, v in self.points.items()})
+        values = {}
+        for name, v in self.point_values.items():
+            if name not in self.points:
+                raise ValueError(f"point_values names {name!r}, which is not a named point")
+            v = np.asarray(v, dtype=float).reshape(-1)
+            if v.size != n or not np.all(np.isfinite(v)):
+                raise ValueError(f"point_values[{name!r}] must hold {n} finite values")
+            values[str(name)] = v
+        object.__setattr__(self, "point_values", values)
 
     @property
     def n_modes(self) -> int:
@@ -159,7 +174,21 @@ class ModalBasis:
         """Mode-shape values at the named point, shape (n_modes,)."""
         if name not in self.points:
             raise KeyError(f"no named point {name!r}; the basis has {sorted(self.points)}")
+        if name in self.point_values:
+            return self.point_values[name]
         return self.at(self.points[name])[0]
+
+    def station(self, name: str, xi: float) -> np.ndarray:
+        """Mode-shape values (n_modes,) where the station ``name`` sits at ``xi`` [m].
+
+        The named point's values (e.g. a left/right mean) when the basis has a point of that
+        name at that ξ; otherwise the centre-line shape at ``xi`` (a moved station is never
+        given the values of its old place).
+        """
+        p = self.points.get(name)
+        if p is not None and abs(p - float(xi)) <= _MATCH_TOL * self.length:
+            return self.point(name)
+        return self.at([xi])[0]
 
     def select(self, modes) -> ModalBasis:
         """A basis with only the given modes (indices or labels), in the given order."""
@@ -180,6 +209,7 @@ class ModalBasis:
             modal_mass=self.modal_mass[idx],
             damping_ratio=self.damping_ratio[idx],
             labels=tuple(self.labels[k] for k in idx),
+            point_values={k: v[idx] for k, v in self.point_values.items()},
         )
 
     def elastic(self) -> ModalBasis:
@@ -200,6 +230,7 @@ class ModalBasis:
             shapes=self.shapes * scale,
             slopes=None if self.slopes is None else self.slopes * scale,
             modal_mass=target.copy(),
+            point_values={k: v * scale for k, v in self.point_values.items()},
         )
 
     def mass_normalised(self) -> ModalBasis:

@@ -58,6 +58,7 @@ def save_modal_basis(basis: ModalBasis, path) -> Path:
         "points": basis.points,
         "length": basis.length,
         "source": basis.source,
+        "point_values": {k: v.tolist() for k, v in basis.point_values.items()},
     }
     arrays = {
         "f_hz": basis.f_hz,
@@ -101,6 +102,7 @@ def load_modal_basis(path) -> ModalBasis:
             length=float(header["length"]),
             points=header["points"],
             source=header["source"],
+            point_values=header.get("point_values", {}),
         )
 
 
