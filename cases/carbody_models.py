@@ -1,32 +1,109 @@
-"""The carbody of a vehicle file as Euler–Bernoulli, Timoshenko or shell model, and its modes.
+"""The carbody of a vehicle file as a modal basis, from any source: one place for all of them.
 
-All three share the file's bending stiffness EI and mass: the section gives the shape of the
-tube, and its equivalent wall modulus is E = EI / I_section, so the Timoshenko shear stiffness
-κGA = G·A_s (G = E/2(1+ν), A_s the thin-wall shear area) and the shell walls follow from the
-same data. The differences between the models are then shear deformation (Timoshenko) and
-cross-section distortion (shell).
+Sources (``[carbody.modes] source``): the analytical Euler–Bernoulli beam, the scikit-fem
+Hermite beam (``eb``), the Timoshenko beam, the facet shell, or a modal-data file. The beams
+and the shell share the file's bending stiffness EI and mass: the section gives the shape of
+the tube, and its equivalent wall modulus is E = EI / I_section, so the Timoshenko shear
+stiffness κGA = G·A_s (G = E/2(1+ν), A_s the thin-wall shear area) and the shell walls follow
+from the same data. The differences between the models are then shear deformation
+(Timoshenko) and cross-section distortion (shell).
+
+Stations in 3-D: the secondary springs and the equipment mounts are left/right pairs at a
+lateral offset; on the shell a station's vertical displacement is the mean of its left and
+right floor points, the beams ignore the offset. FE modes go through the modal cache
+(:func:`cache_folder`), keyed by everything that defines them.
 """
 
 from __future__ import annotations
 
+import os
 import time
+from dataclasses import dataclass, replace
+from pathlib import Path
 
 from fem import Beam, assemble_beam, assemble_timoshenko, timoshenko_uniform
 from fem.sections import box_section, car_section
 from fem.shell import ShellCarbody, Wall, assemble_shell
 from reduction import ModalBasis, beam_modal_basis, euler_bernoulli_modes
+from reduction.cache import ModalCache
 from reduction.shell_modes import shell_modal_basis, solve_shell
 
-from .vehicle_file import VehicleCase
-
 MODELS = ("analytical", "eb", "timoshenko", "shell")
+DEFAULT_ELEMENTS = 32  # beam elements when the file names none
+DEFAULT_MESH_SIZE_M = 0.625  # shell element size when the file names none
+#: Modes computed when only a frequency limit is given (beams) and elastic shell modes solved.
+BEAM_MODES_FOR_LIMIT = 20
+SHELL_ELASTIC_MODES = 30
 
 
-def section_of(case: VehicleCase):
+def cache_folder() -> Path:
+    """The modal cache: ``CARBODY_CACHE_DIR``, else the user cache folder (``$XDG_CACHE_HOME``
+    or ``~/.cache``) ``/carbody/modes``."""
+    if os.environ.get("CARBODY_CACHE_DIR"):
+        return Path(os.environ["CARBODY_CACHE_DIR"])
+    root = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    return Path(root) / "carbody" / "modes"
+
+
+@dataclass(frozen=True)
+class ModesRequest:
+    """What to build: the source and its settings, with the file's defaults filled in.
+
+    Attributes
+    ----------
+    source : str
+        ``analytical``, ``eb``, ``timoshenko``, ``shell`` or ``file``.
+    n_modes : int or None
+        Vertical modes to keep (None with ``max_frequency_hz``).
+    max_frequency_hz : float or None
+        Keep every vertical mode up to this frequency [Hz].
+    n_elements : int
+        Beam elements (eb, timoshenko).
+    mesh_size : float
+        Shell element size [m].
+    mesh_file : str or None
+        A quadrilateral shell mesh (meshio) instead of the generated panels.
+    path : str or None
+        Modal-data file (source = file), absolute.
+    file_options : dict
+        ``axis``, ``vertical``, ``centre_m``, ``length_unit`` of a modal-data file.
+    """
+
+    source: str
+    n_modes: int | None = 1
+    max_frequency_hz: float | None = None
+    n_elements: int = DEFAULT_ELEMENTS
+    mesh_size: float = DEFAULT_MESH_SIZE_M
+    mesh_file: str | None = None
+    path: str | None = None
+    file_options: tuple = ()
+
+    @classmethod
+    def from_file(cls, spec, path, source=None, modes_file=None) -> ModesRequest:
+        """The request of a vehicle file's ``[carbody.modes]``, optionally with another source
+        (``--carbody-model``) or another modal-data file (``--modes FILE``)."""
+        m = spec.carbody.modes
+        src = "file" if modes_file is not None else (source or m.source)
+        file_path = modes_file
+        if file_path is None and m.path is not None:
+            file_path = str((Path(path).parent / m.path).resolve())
+        opts = {"axis": m.axis or "x", "vertical": m.vertical or "z", "centre_m": m.centre_m, "length_unit": m.length_unit}
+        return cls(
+            source=src,
+            n_modes=None if m.max_frequency_hz is not None else (m.n_modes or 1),
+            max_frequency_hz=m.max_frequency_hz,
+            n_elements=m.n_elements or DEFAULT_ELEMENTS,
+            mesh_size=m.mesh_size_m or DEFAULT_MESH_SIZE_M,
+            path=None if src != "file" else file_path,
+            file_options=tuple(sorted(opts.items())) if src == "file" else (),
+        )
+
+
+def section_of(spec, path=""):
     """(Section, SectionSpec) from the file's ``[carbody.section]``."""
-    s = case.spec.carbody.section
+    s = spec.carbody.section
     if s is None:
-        raise ValueError(f"{case.path}: the Timoshenko and shell models need a [carbody.section] table")
+        raise ValueError(f"{path}: the Timoshenko and shell models need a [carbody.section] table")
     if s.shape == "box":
         sec = box_section(s.width_m, s.height_m, s.wall_thickness_m)
     else:
@@ -34,89 +111,133 @@ def section_of(case: VehicleCase):
     return sec, s
 
 
-def beam_data(case: VehicleCase) -> dict:
-    """Length [m], mass [kg], EI [N m²] and modal damping ratio of the file's carbody."""
-    cb = case.spec.carbody
-    return {
-        "length": cb.length_m,
-        "mass": cb.mass_kg,
-        "EI": cb.bending_stiffness_n_m2,
-        "zeta": cb.structural_damping_ratio,
-    }
-
-
-def timoshenko_beam(case: VehicleCase) -> Beam:
+def timoshenko_beam(spec, path="") -> Beam:
     """The file's carbody as a uniform Timoshenko beam with its section's shear area."""
-    d = beam_data(case)
-    sec, s = section_of(case)
+    cb = spec.carbody
+    sec, s = section_of(spec, path)
     p = sec.properties()
-    E = d["EI"] / p["second_moment_m4"]
+    E = cb.bending_stiffness_n_m2 / p["second_moment_m4"]
     G = E / (2 * (1 + s.poisson_ratio))
-    rho_a = d["mass"] / d["length"]
+    rho_a = cb.mass_kg / cb.length_m
     return timoshenko_uniform(
-        d["length"], d["EI"], G * p["shear_area_m2"], rho_a, rho_a * p["second_moment_m4"] / p["area_m2"]
+        cb.length_m, cb.bending_stiffness_n_m2, G * p["shear_area_m2"], rho_a, rho_a * p["second_moment_m4"] / p["area_m2"]
     )
 
 
-def shell_carbody(case: VehicleCase) -> ShellCarbody:
+def shell_carbody(spec, path="") -> ShellCarbody:
     """The file's carbody as a facet-shell tube with equivalent walls."""
-    d = beam_data(case)
-    sec, s = section_of(case)
-    E = d["EI"] / sec.properties()["second_moment_m4"]
+    cb = spec.carbody
+    sec, s = section_of(spec, path)
+    E = cb.bending_stiffness_n_m2 / sec.properties()["second_moment_m4"]
     wall = Wall(sec.thickness, E, s.poisson_ratio, s.wall_bending_factor)
-    return ShellCarbody(d["length"], sec, wall, mass=d["mass"], end_walls=s.end_walls)
+    return ShellCarbody(cb.length_m, sec, wall, mass=cb.mass_kg, end_walls=s.end_walls)
 
 
-def carbody_modes(
-    case: VehicleCase, model: str, *, n_modes=4, n_elements=32, mesh_size=0.625, points=None, mesh_file=None
-):
-    """Modes of the case's carbody with ``model``; returns (ModalBasis, info dict).
+def lateral_offsets(spec) -> dict:
+    """``{station: lateral offset [m]}`` of the left/right pairs (secondary seats, mounts)."""
+    y = spec.secondary.lateral_offset_m
+    out = {"secondary_1": y, "secondary_2": y}
+    out.update({f"mount_{e.name}": e.lateral_offset_m for e in spec.equipment})
+    return out
 
-    ``info`` has ``dofs``, ``seconds`` (model build and modal solution) and, for the shell,
-    ``identification`` (the ``ModeIdentification``) and ``shell_modes``. ``mesh_file`` (any
-    quadrilateral mesh meshio reads, e.g. Gmsh ``.msh``) replaces the generated shell panels;
-    the wall data still come from ``[carbody.section]``.
-    """
-    if model not in MODELS:
-        raise ValueError(f"--model must be one of {MODELS}, got {model!r}")
-    d = beam_data(case)
-    points = dict(case.vehicle.carbody.modes.points if points is None else points)
-    t0 = time.perf_counter()
-    info = {}
-    if model == "analytical":
-        basis = euler_bernoulli_modes(
-            d["length"], d["EI"], d["mass"] / d["length"], n_modes, points=points, damping_ratio=d["zeta"]
-        )
-        info["dofs"] = 0
-    elif model == "eb":
-        fe = assemble_beam(Beam.uniform(d["length"], d["EI"], d["mass"] / d["length"]), n_elements)
-        basis = beam_modal_basis(fe, n_modes, points=points, damping_ratio=d["zeta"])
-        info["dofs"] = fe.n_dofs
-    elif model == "timoshenko":
-        fe = assemble_timoshenko(timoshenko_beam(case), n_elements)
-        basis = beam_modal_basis(fe, n_modes, points=points, damping_ratio=d["zeta"])
-        info["dofs"] = fe.n_dofs
+
+def _keep(basis: ModalBasis, req: ModesRequest, where: str) -> ModalBasis:
+    """The first ``n_modes`` vertical modes, or those up to ``max_frequency_hz``."""
+    if req.max_frequency_hz is not None:
+        idx = [k for k in range(basis.n_modes) if basis.f_hz[k] <= req.max_frequency_hz]
+        if not idx:
+            raise ValueError(f"{where}: no vertical mode at or below max_frequency_hz = {req.max_frequency_hz:g} Hz (the lowest is {basis.f_hz[0]:.3f} Hz)")
     else:
-        if mesh_file is not None:
-            import meshio
+        if basis.n_modes < req.n_modes:
+            raise ValueError(f"{where}: n_modes = {req.n_modes} but the model shows only {basis.n_modes} vertical modes")
+        idx = list(range(req.n_modes))
+    return basis.select(idx) if len(idx) < basis.n_modes else basis
 
-            from fem.shell import assemble_shell_mesh
 
-            fe = assemble_shell_mesh(meshio.read(mesh_file), shell_carbody(case).wall, mass=d["mass"])
+def _beam_count(req: ModesRequest) -> int:
+    return BEAM_MODES_FOR_LIMIT if req.max_frequency_hz is not None else req.n_modes
+
+
+def compute_modes(spec, path, req: ModesRequest, points: dict, *, cache: bool = True):
+    """The carbody modes ``req`` asks for, sampled at ``points`` (named ξ [m]); (basis, info).
+
+    ``info``: ``dofs``, ``seconds`` (build and solve, 0 from the cache), ``cached``, and for the
+    shell ``identification``, ``shell_modes`` and ``shell_model`` (when computed here), for a
+    file ``file_report``.
+    """
+    cb = spec.carbody
+    L, EI, zeta = cb.length_m, cb.bending_stiffness_n_m2, cb.structural_damping_ratio
+    where = f"{path}: carbody.modes (source = {req.source!r})"
+    t0 = time.perf_counter()
+    info = {"cached": False}
+    if req.source == "analytical":
+        basis = euler_bernoulli_modes(L, EI, cb.mass_kg / L, _beam_count(req), points=points, damping_ratio=zeta)
+        info["dofs"] = 0
+    elif req.source == "file":
+        from .modal_file import file_modes
+
+        basis, report = file_modes(req.path, length=L, points=points, damping_ratio=zeta, **dict(req.file_options))
+        info.update(dofs=0, file_report=report)
+    else:
+        offsets = lateral_offsets(spec) if req.source == "shell" else {}
+        params = {
+            "carbody": cb.model_dump(mode="json", exclude={"modes"}),
+            "request": {k: v for k, v in req.__dict__.items() if k not in ("path", "file_options")},
+            "points": points,
+            "offsets": offsets,
+        }
+
+        def build():
+            return _fe_modes(spec, path, req, points, offsets, info)
+
+        if cache and req.mesh_file is None:
+            store = ModalCache(cache_folder())
+            basis = store.get(params, build)
+            info["cached"] = store.hits > 0
         else:
-            fe = assemble_shell(shell_carbody(case), mesh_size)
-        sm = solve_shell(fe, max(20, n_modes))
-        info.update(dofs=fe.n_dofs, identification=sm.identification, shell_modes=sm, shell_model=fe)
-        basis = shell_modal_basis(fe, sm, points=points, damping_ratio=d["zeta"])
-        if basis.n_modes > n_modes:
-            basis = basis.select(list(range(n_modes)))
-    info["seconds"] = time.perf_counter() - t0
+            basis = build()
+        info["dofs"] = int(basis.source.get("n_dofs", 0))
+    basis = _keep(basis, req, where)
+    info["seconds"] = 0.0 if info["cached"] else time.perf_counter() - t0
     return basis, info
 
 
-def with_modes(case: VehicleCase, basis: ModalBasis):
-    """The case's vehicle with other carbody modes."""
-    from dataclasses import replace
+def _fe_modes(spec, path, req, points, offsets, info) -> ModalBasis:
+    cb = spec.carbody
+    zeta = cb.structural_damping_ratio
+    if req.source == "eb":
+        fe = assemble_beam(Beam.uniform(cb.length_m, cb.bending_stiffness_n_m2, cb.mass_kg / cb.length_m), req.n_elements)
+        return beam_modal_basis(fe, _beam_count(req), points=points, damping_ratio=zeta)
+    if req.source == "timoshenko":
+        fe = assemble_timoshenko(timoshenko_beam(spec, path), req.n_elements)
+        return beam_modal_basis(fe, _beam_count(req), points=points, damping_ratio=zeta)
+    if req.mesh_file is not None:
+        import meshio
 
+        from fem.shell import assemble_shell_mesh
+
+        fe = assemble_shell_mesh(meshio.read(req.mesh_file), shell_carbody(spec, path).wall, mass=cb.mass_kg)
+    else:
+        fe = assemble_shell(shell_carbody(spec, path), req.mesh_size)
+    sm = solve_shell(fe, SHELL_ELASTIC_MODES if req.max_frequency_hz is not None else max(20, 4 * req.n_modes))
+    info.update(identification=sm.identification, shell_modes=sm, shell_model=fe)
+    return shell_modal_basis(fe, sm, points=points, offsets=offsets, damping_ratio=zeta)
+
+
+def carbody_modes(case, model: str, *, n_modes=4, n_elements=32, mesh_size=0.625, points=None, mesh_file=None):
+    """Modes of a loaded case's carbody with ``model`` (not through the cache); (ModalBasis, info).
+
+    ``mesh_file`` (any quadrilateral mesh meshio reads, e.g. Gmsh ``.msh``) replaces the
+    generated shell panels; the wall data still come from ``[carbody.section]``.
+    """
+    if model not in MODELS:
+        raise ValueError(f"--model must be one of {MODELS}, got {model!r}")
+    req = ModesRequest(model, n_modes=n_modes, n_elements=n_elements, mesh_size=mesh_size, mesh_file=mesh_file)
+    points = dict(case.vehicle.carbody.modes.points if points is None else points)
+    return compute_modes(case.spec, case.path, req, points, cache=False)
+
+
+def with_modes(case, basis: ModalBasis):
+    """The case's vehicle with other carbody modes."""
     v = case.vehicle
     return replace(v, carbody=replace(v.carbody, modes=basis))

@@ -201,7 +201,7 @@ def reproduce(out_dir="out/paper", case=DEFAULT_CASE, others=OTHER_CASES, progre
         },
         "paper_stated": default.paper.model_dump(exclude_none=True),
         "cases": {n: {"description": c.description, "file": c.path.name} for n, c in cases.items()},
-        "carbody_model": carbody_model(default.spec, default.vehicle.carbody.modes),
+        "carbody_model": carbody_model(default),
     }
     steps.update()
 

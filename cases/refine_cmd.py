@@ -15,7 +15,7 @@ from reduction.refine import fitted_rate, richardson
 from reduction.shell_modes import solve_shell
 
 from . import plots
-from .carbody_models import beam_data, shell_carbody, timoshenko_beam
+from .carbody_models import shell_carbody, timoshenko_beam
 from .output import write_csv, write_json
 from .vehicle_file import load_vehicle
 
@@ -27,7 +27,8 @@ def refine(vehicle, model: str, levels: int, start: int, mesh_size: float, out: 
     if start < 1:
         raise ValueError(f"--start must be a positive element count, got {start}")
     case = load_vehicle(vehicle)
-    d = beam_data(case)
+    cb = case.spec.carbody
+    d = {"length": cb.length_m, "mass": cb.mass_kg, "EI": cb.bending_stiffness_n_m2}
     if model in ("eb", "timoshenko"):
         from fem import Beam
 
@@ -39,7 +40,7 @@ def refine(vehicle, model: str, levels: int, start: int, mesh_size: float, out: 
                 "analytical free-free Euler-Bernoulli roots",
             )
         else:
-            beam = timoshenko_beam(case)
+            beam = timoshenko_beam(case.spec, case.path)
             s = beam.segments[0]
             ref = timoshenko_free_free_hz(
                 d["length"], s.bending_stiffness, s.shear_stiffness, s.mass_per_length, s.rotary_inertia, 3
@@ -70,7 +71,7 @@ def refine(vehicle, model: str, levels: int, start: int, mesh_size: float, out: 
         ]
         summary = "fitted rates: " + ", ".join(f"{r:.2f}" for r in study.rate) + " (theory: 4)"
     elif model == "shell":
-        carbody = shell_carbody(case)
+        carbody = shell_carbody(case.spec, case.path)
         hs = mesh_size / 2.0 ** np.arange(levels)
         rows, labels_seen, shapes = [], {}, []
         x_common = np.linspace(0.0, d["length"], 41)  # floor centre line, every level evaluates exactly

@@ -58,17 +58,57 @@ class CaseMeta(Table):
     description: str = ""
 
 
-class ModesSpec(Table):
-    """``[carbody.modes]``: where the carbody's vertical modes come from."""
+SOURCES = ("analytical", "eb", "timoshenko", "shell", "file")
+_SOURCE_KEYS = {
+    "n_elements": ("eb", "timoshenko"),
+    "mesh_size_m": ("shell",),
+    "path": ("file",),
+    "axis": ("file",),
+    "vertical": ("file",),
+    "centre_m": ("file",),
+    "length_unit": ("file",),
+}
+Axis = Literal["x", "y", "z"]
 
-    source: Literal["analytical", "eb"] = "analytical"
-    n_modes: Annotated[int, Field(ge=1, le=50)] = 1
+
+class ModesSpec(Table):
+    """``[carbody.modes]``: where the carbody's vertical modes come from and how many are kept.
+
+    ``source``: the analytical Euler–Bernoulli beam, the scikit-fem Hermite beam (``eb``), the
+    Timoshenko beam, the shell, or a modal-data file (``file``: NPZ or UFF). Keep ``n_modes``
+    vertical modes (default 1, as in the paper) or every one up to ``max_frequency_hz``.
+    """
+
+    source: Literal[SOURCES] = "analytical"
+    n_modes: Annotated[int, Field(ge=1, le=50)] | None = None
+    max_frequency_hz: Positive | None = None
     n_elements: Annotated[int, Field(ge=1, le=MAX_BEAM_ELEMENTS)] | None = None
+    mesh_size_m: Annotated[float, Field(gt=0, le=5.0)] | None = None
+    path: Annotated[str, Field(min_length=1)] | None = None
+    axis: Axis | None = None
+    vertical: Axis | None = None
+    centre_m: Finite | None = None
+    length_unit: Literal["m", "cm", "mm", "in", "ft"] | None = None
+
+    @model_validator(mode="before")
+    @classmethod
+    def _renamed_source(cls, data):
+        if isinstance(data, dict) and data.get("source") == "fem":
+            raise ValueError("source = 'fem' is now called 'eb' (the scikit-fem Hermite beam)")
+        return data
 
     @model_validator(mode="after")
-    def _elements_for_fe_only(self):
-        if self.n_elements is not None and self.source == "analytical":
-            raise ValueError("n_elements is used only by the FE beam; set source = 'eb' or remove it")
+    def _keys_of_the_source(self):
+        problems = []
+        for key, sources in _SOURCE_KEYS.items():
+            if getattr(self, key) is not None and self.source not in sources:
+                problems.append(f"{key} is used only with source = {' or '.join(repr(s) for s in sources)}")
+        if self.n_modes is not None and self.max_frequency_hz is not None:
+            problems.append("give n_modes or max_frequency_hz, not both")
+        if self.source == "file" and self.path is None:
+            problems.append("source = 'file' needs path (relative to the vehicle file)")
+        if problems:
+            raise ValueError("; ".join(problems))
         return self
 
 
@@ -140,6 +180,19 @@ class SuspensionSpec(Table):
     damping_ns_per_m: NonNegative
 
 
+#: Default lateral offsets [m] of a left/right pair from the centre line: secondary air springs
+#: (half a typical 2.0 m spacing) and equipment mounts. Beams ignore them; the shell takes the
+#: mean of the left and right floor points.
+SECONDARY_OFFSET_M = 1.0
+MOUNT_OFFSET_M = 0.6
+
+
+class SecondarySpec(SuspensionSpec):
+    """``[secondary]``: per bogie, a left/right pair of springs at ±``lateral_offset_m``."""
+
+    lateral_offset_m: NonNegative = SECONDARY_OFFSET_M
+
+
 _MOUNT_PARTS = {
     "rigid": (),
     "kelvin-voigt": ("k", "c"),
@@ -193,6 +246,7 @@ class EquipmentSpec(Table):
     mass_kg: Positive
     xi_m: Finite
     n_mounts: Annotated[int, Field(ge=1, le=64)] = 4
+    lateral_offset_m: NonNegative = MOUNT_OFFSET_M
     mount: MountSpec
     alternatives: dict[str, MountSpec] = {}
 
@@ -215,7 +269,7 @@ class VehicleFile(Table):
     carbody: CarbodySpec
     bogie: BogieSpec
     primary: SuspensionSpec
-    secondary: SuspensionSpec
+    secondary: SecondarySpec
     equipment: list[EquipmentSpec] = []
     paper: PaperSpec = PaperSpec()
 
@@ -239,6 +293,17 @@ def vehicle_rules(spec: VehicleFile) -> list[Problem]:
                 lw,
             )
         )
+    src = spec.carbody.modes.source
+    sec = spec.carbody.section
+    if src in ("timoshenko", "shell") and sec is None:
+        out.append(Problem("carbody.modes.source", "needs a [carbody.section] table (the tube's shape)", src))
+    if src == "shell" and sec is not None:
+        edge = sec.width_m / 2
+        offsets = [("secondary.lateral_offset_m", spec.secondary.lateral_offset_m)]
+        offsets += [(f"equipment[{i}].lateral_offset_m", e.lateral_offset_m) for i, e in enumerate(spec.equipment)]
+        for where, y in offsets:
+            if y > edge:
+                out.append(Problem(where, f"lies beyond the floor's edge (±{edge:g} m)", y))
     names = [e.name for e in spec.equipment]
     for i, e in enumerate(spec.equipment):
         if abs(e.xi_m) > half:

@@ -23,13 +23,12 @@ from coupling import (
     ThreeElement,
     Vehicle,
 )
-from reduction import ModalBasis, beam_modal_basis, euler_bernoulli_modes
+from reduction import ModalBasis
 
 from .errors import InputError, Problem
-from .schema import CarbodySpec, MountSpec, VehicleFile, validate, vehicle_rules
+from .schema import MountSpec, VehicleFile, validate, vehicle_rules
 
 KMH = 1 / 3.6  # m/s per km/h
-DEFAULT_ELEMENTS = 32  # FE beam elements when [carbody.modes] names none
 
 
 @dataclass(frozen=True)
@@ -44,6 +43,9 @@ class VehicleCase:
     path : Path
     spec : VehicleFile
         The validated file (typed, with its defaults filled in).
+    modes_info : dict
+        How the carbody modes were made: ``request`` (a ModesRequest), ``dofs``, ``seconds``,
+        ``cached`` and, for a modal-data file, ``file_report``.
     alternatives : dict
         ``{scheme: {equipment name: mount}}`` from ``[equipment.alternatives.SCHEME]`` tables.
     """
@@ -54,6 +56,7 @@ class VehicleCase:
     path: Path
     spec: VehicleFile
     alternatives: dict = field(default_factory=dict)
+    modes_info: dict = field(default_factory=dict)
 
     @property
     def paper(self):
@@ -140,28 +143,25 @@ def station_points(spec: VehicleFile) -> dict:
     return points
 
 
-def carbody_modes(cb: CarbodySpec, points: dict) -> ModalBasis:
-    """The carbody modes the file's ``[carbody.modes]`` asks for, sampled at ``points``."""
-    L, mass, EI, zeta = cb.length_m, cb.mass_kg, cb.bending_stiffness_n_m2, cb.structural_damping_ratio
-    mt = cb.modes
-    if mt.source == "analytical":
-        return euler_bernoulli_modes(L, EI, mass / L, mt.n_modes, points=points, damping_ratio=zeta)
-    from fem import Beam, assemble_beam
-
-    model = assemble_beam(Beam.uniform(L, EI, mass / L), mt.n_elements or DEFAULT_ELEMENTS)
-    return beam_modal_basis(model, mt.n_modes, points=points, damping_ratio=zeta)
-
-
-def carbody_model(spec: VehicleFile, basis: ModalBasis) -> dict:
-    """What the carbody model was, for summaries: source, modes kept, mesh, DOFs, frequencies [Hz]."""
-    mt = spec.carbody.modes
-    out = {"source": mt.source, "n_modes": int(basis.n_modes)}
-    if mt.source == "eb":
-        n = mt.n_elements or DEFAULT_ELEMENTS
-        out.update(n_elements=n, dofs=2 * (n + 1))
-    else:
-        out["dofs"] = 0
+def carbody_model(case: VehicleCase) -> dict:
+    """What the carbody model was, for summaries: source, modes kept, mesh or file, DOFs, the
+    kept modes' frequencies [Hz] and, where it applies, the lateral offsets and the file report."""
+    info, basis = case.modes_info, case.vehicle.carbody.modes
+    req = info["request"]
+    out = {"source": req.source, "n_modes": int(basis.n_modes)}
+    if req.max_frequency_hz is not None:
+        out["max_frequency_hz"] = req.max_frequency_hz
+    if req.source in ("eb", "timoshenko"):
+        out["n_elements"] = req.n_elements
+    elif req.source == "shell":
+        out["mesh_size_m"] = req.mesh_size
+        out["lateral_offsets_m"] = basis.source.get("lateral_offsets_m", {})
+    elif req.source == "file":
+        out["path"] = req.path
+        out["file"] = info.get("file_report")
+    out["dofs"] = info["dofs"]
     out["f_hz"] = [float(f) for f in basis.f_hz]
+    out["labels"] = list(basis.labels)
     return out
 
 
@@ -184,15 +184,21 @@ def build_vehicle(spec: VehicleFile, basis: ModalBasis, name: str) -> Vehicle:
     )
 
 
-def load_vehicle(case: str | Path, *, modes: ModalBasis | None = None) -> VehicleCase:
-    """Read a vehicle file (a path or a shipped case name).
+def load_vehicle(
+    case: str | Path, *, modes: ModalBasis | None = None, carbody_model: str | None = None, modes_file=None
+) -> VehicleCase:
+    """Read a vehicle file (a path or a shipped case name) and build its carbody modes.
 
     Parameters
     ----------
     case : str or Path
     modes : ModalBasis, optional
-        Use these carbody modes instead of the ones the file asks for (e.g. loaded from an
-        NPZ file or built from another model).
+        Use these carbody modes instead of the ones the file asks for.
+    carbody_model : {'analytical', 'eb', 'timoshenko', 'shell'}, optional
+        Another source than the file's ``[carbody.modes] source`` (``--carbody-model``); the
+        file's other settings (modes kept, mesh) still apply.
+    modes_file : path, optional
+        A modal-data file (NPZ or UFF) instead of the file's source (``--modes FILE``).
 
     Returns
     -------
@@ -203,13 +209,26 @@ def load_vehicle(case: str | Path, *, modes: ModalBasis | None = None) -> Vehicl
     InputError
         Every problem of the file at once, each with its TOML path, value and unit.
     """
+    from .carbody_models import ModesRequest, compute_modes
+
     path, spec = read_vehicle_file(case)
     name = spec.case.name or path.stem
+    req = ModesRequest.from_file(spec, path, carbody_model, None if modes_file is None else str(Path(modes_file).resolve()))
+    if req.source in ("timoshenko", "shell") and spec.carbody.section is None:
+        raise InputError(path, [Problem("carbody.section", f"the {req.source} model needs a [carbody.section] table", has_value=False)])
+    info = {"request": req, "dofs": 0, "seconds": 0.0, "cached": False}
     try:
-        basis = modes if modes is not None else carbody_modes(spec.carbody, station_points(spec))
+        if modes is not None:
+            basis = modes
+        else:
+            basis, built = compute_modes(spec, path, req, station_points(spec))
+            info.update({k: v for k, v in built.items() if k in ("dofs", "seconds", "cached", "file_report")})
         vehicle = build_vehicle(spec, basis, name)
+    except FileNotFoundError:
+        raise
     except (ValueError, TypeError) as exc:
-        raise InputError(path, [Problem("(vehicle)", str(exc), has_value=False)]) from None
+        msg = str(exc)
+        raise InputError(path, [Problem("carbody", msg.removeprefix(f"{path}: "), has_value=False)]) from None
     alternatives = {}
     for e in spec.equipment:
         for scheme, m in e.alternatives.items():
@@ -221,6 +240,7 @@ def load_vehicle(case: str | Path, *, modes: ModalBasis | None = None) -> Vehicl
         path=path,
         spec=spec,
         alternatives=alternatives,
+        modes_info=info,
     )
 
 

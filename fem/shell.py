@@ -147,16 +147,22 @@ class ShellModel:
         """Global DOF index of ``component`` (0–5: Ux, Uy, Uz, Rx, Ry, Rz) at ``node``."""
         return 6 * np.asarray(node) + component
 
-    def floor_line(self, x) -> sp.csr_matrix:
-        """Operator: DOF vector → vertical displacement Uz on the floor centre line (y = 0) at
-        positions ``x`` [m], exact (scikit-fem probes of the floor panel's Q9 field)."""
+    def floor_line(self, x, y=0.0) -> sp.csr_matrix:
+        """Operator: DOF vector → vertical displacement Uz on the floor at positions ``x`` [m]
+        along the carbody and ``y`` [m] across it (default the centre line), exact
+        (scikit-fem probes of the floor panel's Q9 field)."""
         x = np.atleast_1d(np.asarray(x, dtype=float))
+        y = np.broadcast_to(np.asarray(y, dtype=float), x.shape)
         if np.any(x < -1e-9) or np.any(x > self.length + 1e-9):
             raise ValueError(f"positions {x.tolist()} m lie outside the carbody [0, {self.length}] m")
         floor = self.panels[0]
         t1, t2, n = floor["axes"]
+        across = (np.column_stack([np.zeros_like(y), y, np.zeros_like(y)]) - floor["origin"][None, :]) @ t2
+        width = floor["width"] if floor["width"] is not None else np.inf  # imported meshes: unchecked
+        if np.any(across < -1e-9) or np.any(across > width + 1e-9):
+            raise ValueError(f"lateral positions {np.unique(y).tolist()} m lie beyond the floor's edges")
         pts = np.column_stack(
-            [np.clip(x, 0, self.length), np.zeros_like(x), np.full_like(x, floor["origin"][2])]
+            [np.clip(x, 0, self.length), y, np.full_like(x, floor["origin"][2])]
         )
         rel = pts - floor["origin"][None, :]
         P = sp.csr_matrix(floor["basis"].probes(np.vstack([rel @ t1, rel @ t2])))

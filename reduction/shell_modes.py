@@ -52,7 +52,7 @@ def solve_shell(model, n_elastic=20, *, solver="auto") -> ShellModes:
 
 
 def shell_modal_basis(
-    model, modes: ShellModes, *, points=None, select=None, damping_ratio=0.02
+    model, modes: ShellModes, *, points=None, select=None, damping_ratio=0.02, offsets=None
 ) -> ModalBasis:
     """Vertical floor-centre-line displacements of chosen shell modes as a :class:`ModalBasis`.
 
@@ -68,6 +68,9 @@ def shell_modal_basis(
         this is an error that lists the ranked candidates.
     damping_ratio : float
         Modal damping of the kept modes [-].
+    offsets : dict of str to float, optional
+        Lateral offsets y [m] of named points that are left/right pairs (secondary springs,
+        mounts): their values are the mean of the floor's vertical displacement at ±y.
     """
     ident = modes.identification
     L = model.length
@@ -88,7 +91,14 @@ def shell_modal_basis(
     lead = model.floor_line([L]) @ modes.elastic_vectors[:, select]
     sym = np.sum(W * W[::-1], axis=0) / np.sum(W**2, axis=0)  # stations are symmetric about ξ = 0
     ref = np.where(sym > 0, centre[0], lead[0])
-    W = W * np.where(ref < 0, -1.0, 1.0)
+    sign = np.where(ref < 0, -1.0, 1.0)
+    W = W * sign
+    pairs = {}
+    for name, y in (offsets or {}).items():
+        if name in points and y > 0:
+            x = np.array([points[name] + L / 2])
+            pair = 0.5 * (model.floor_line(x, y) + model.floor_line(x, -y))
+            pairs[name] = (pair @ modes.elastic_vectors[:, select])[0] * sign
     labels = []
     for k in select:
         lab = ident.labels[k]
@@ -102,8 +112,10 @@ def shell_modal_basis(
         labels=tuple(labels),
         length=L,
         points=points,
+        point_values=pairs,
         source={
             "model": "shell",
+            "lateral_offsets_m": {k: float(v) for k, v in (offsets or {}).items() if k in pairs},
             "mesh_size_m": model.mesh_size,
             "n_dofs": int(model.n_dofs),
             "modes": [int(k) for k in select],

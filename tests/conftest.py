@@ -1,5 +1,11 @@
+import os
+import tempfile
+
 import numpy as np
 import pytest
+
+# the modal cache of the test run: fresh and outside the user's cache folder
+os.environ.setdefault("CARBODY_CACHE_DIR", tempfile.mkdtemp(prefix="carbody-test-cache-"))
 
 from cases import load_vehicle
 

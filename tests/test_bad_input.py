@@ -108,13 +108,17 @@ VEHICLE_CASES = {
     "elements with analytical modes": (
         'source = "eb"',
         'source = "analytical"',
-        r"n_elements is used only by the FE beam",
+        r"carbody.modes: n_elements is used only with source = 'eb' or 'timoshenko'",
     ),
     "too many beam elements": (
         "n_elements = 32 ",
         "n_elements = 7000 ",
         r"carbody.modes.n_elements = 7000: .*less than or equal to 400",
     ),
+    "old name of the FE beam": ('source = "eb"', 'source = "fem"', r"source = 'fem' is now called 'eb'"),
+    "mesh size on a beam": ("n_elements = 32 ", "mesh_size_m = 0.5 ", r"mesh_size_m is used only with source = 'shell'"),
+    "file without a path": ('source = "eb"', 'source = "file"', r"source = 'file' needs path"),
+    "modes by count and by frequency": ("n_modes = 1 ", "n_modes = 1\nmax_frequency_hz = 30.0 ", r"give n_modes or max_frequency_hz, not both"),
     "damping ratio above 1": (
         "structural_damping_ratio = 0.02",
         "structural_damping_ratio = 1.5",
@@ -416,7 +420,7 @@ def test_a_shell_beyond_the_memory_budget_is_refused_before_assembly(monkeypatch
     from fem.shell import MAX_SHELL_DOFS, assemble_shell, estimated_dofs
 
     case = load_vehicle("paper_set_a")
-    sc = shell_carbody(case)
+    sc = shell_carbody(case.spec)
     assert estimated_dofs(sc, 0.001) > MAX_SHELL_DOFS
     with pytest.raises(ValueError, match=r"mesh_size = 0.001 m gives about .* DOFs"):
         assemble_shell(sc, 0.001)

@@ -5,8 +5,9 @@ import numpy as np
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from cases.carbody_models import ModesRequest, compute_modes
 from cases.schema import VehicleFile, validate, vehicle_rules
-from cases.vehicle_file import build_vehicle, carbody_modes, station_points
+from cases.vehicle_file import build_vehicle, station_points
 from coupling import assemble, damped_modes, displacement_response, frequency_response
 
 
@@ -58,7 +59,8 @@ def vehicle_files(draw):
 @given(vehicle_files(), _pos(50.0, 400.0))
 def test_any_valid_vehicle_is_stable_with_finite_frfs_and_the_static_limit(data, speed_kmh):
     spec = validate(VehicleFile, data, "generated", vehicle_rules)
-    vehicle = build_vehicle(spec, carbody_modes(spec.carbody, station_points(spec)), "generated")
+    basis, _ = compute_modes(spec, "generated", ModesRequest.from_file(spec, "."), station_points(spec))
+    vehicle = build_vehicle(spec, basis, "generated")
     model = assemble(vehicle)
     lam = model.state_space.eigen[0]
     assert np.all(lam.real < 0)

@@ -281,7 +281,7 @@ def test_shell_mesh_export_and_gmsh_import_round_trip(tmp_path, capsys):
     assert f"shell from {tmp_path / 'car.msh'}: {m.n_dofs} DOFs" in printed
     from cases.carbody_models import shell_carbody
 
-    assert assemble_shell(shell_carbody(load_vehicle("paper_set_a")), 0.625).n_dofs != m.n_dofs
+    assert assemble_shell(shell_carbody(load_vehicle("paper_set_a").spec), 0.625).n_dofs != m.n_dofs
 
 
 def test_compare_reports_a_refused_model_and_runs_the_others(tmp_path, capsys):
