@@ -87,7 +87,12 @@ class ModesRequest:
         file_path = modes_file
         if file_path is None and m.path is not None:
             file_path = str((Path(path).parent / m.path).resolve())
-        opts = {"axis": m.axis or "x", "vertical": m.vertical or "z", "centre_m": m.centre_m, "length_unit": m.length_unit}
+        opts = {
+            "axis": m.axis or "x",
+            "vertical": m.vertical or "z",
+            "centre_m": m.centre_m,
+            "length_unit": m.length_unit,
+        }
         return cls(
             source=src,
             n_modes=None if m.max_frequency_hz is not None else (m.n_modes or 1),
@@ -120,7 +125,11 @@ def timoshenko_beam(spec, path="") -> Beam:
     G = E / (2 * (1 + s.poisson_ratio))
     rho_a = cb.mass_kg / cb.length_m
     return timoshenko_uniform(
-        cb.length_m, cb.bending_stiffness_n_m2, G * p["shear_area_m2"], rho_a, rho_a * p["second_moment_m4"] / p["area_m2"]
+        cb.length_m,
+        cb.bending_stiffness_n_m2,
+        G * p["shear_area_m2"],
+        rho_a,
+        rho_a * p["second_moment_m4"] / p["area_m2"],
     )
 
 
@@ -146,10 +155,14 @@ def _keep(basis: ModalBasis, req: ModesRequest, where: str) -> ModalBasis:
     if req.max_frequency_hz is not None:
         idx = [k for k in range(basis.n_modes) if basis.f_hz[k] <= req.max_frequency_hz]
         if not idx:
-            raise ValueError(f"{where}: no vertical mode at or below max_frequency_hz = {req.max_frequency_hz:g} Hz (the lowest is {basis.f_hz[0]:.3f} Hz)")
+            raise ValueError(
+                f"{where}: no vertical mode at or below max_frequency_hz = {req.max_frequency_hz:g} Hz (the lowest is {basis.f_hz[0]:.3f} Hz)"
+            )
     else:
         if basis.n_modes < req.n_modes:
-            raise ValueError(f"{where}: n_modes = {req.n_modes} but the model shows only {basis.n_modes} vertical modes")
+            raise ValueError(
+                f"{where}: n_modes = {req.n_modes} but the model shows only {basis.n_modes} vertical modes"
+            )
         idx = list(range(req.n_modes))
     return basis.select(idx) if len(idx) < basis.n_modes else basis
 
@@ -171,12 +184,16 @@ def compute_modes(spec, path, req: ModesRequest, points: dict, *, cache: bool = 
     t0 = time.perf_counter()
     info = {"cached": False}
     if req.source == "analytical":
-        basis = euler_bernoulli_modes(L, EI, cb.mass_kg / L, _beam_count(req), points=points, damping_ratio=zeta)
+        basis = euler_bernoulli_modes(
+            L, EI, cb.mass_kg / L, _beam_count(req), points=points, damping_ratio=zeta
+        )
         info["dofs"] = 0
     elif req.source == "file":
         from .modal_file import file_modes
 
-        basis, report = file_modes(req.path, length=L, points=points, damping_ratio=zeta, **dict(req.file_options))
+        basis, report = file_modes(
+            req.path, length=L, points=points, damping_ratio=zeta, **dict(req.file_options)
+        )
         info.update(dofs=0, file_report=report)
     else:
         offsets = lateral_offsets(spec) if req.source == "shell" else {}
@@ -206,7 +223,9 @@ def _fe_modes(spec, path, req, points, offsets, info) -> ModalBasis:
     cb = spec.carbody
     zeta = cb.structural_damping_ratio
     if req.source == "eb":
-        fe = assemble_beam(Beam.uniform(cb.length_m, cb.bending_stiffness_n_m2, cb.mass_kg / cb.length_m), req.n_elements)
+        fe = assemble_beam(
+            Beam.uniform(cb.length_m, cb.bending_stiffness_n_m2, cb.mass_kg / cb.length_m), req.n_elements
+        )
         return beam_modal_basis(fe, _beam_count(req), points=points, damping_ratio=zeta)
     if req.source == "timoshenko":
         fe = assemble_timoshenko(timoshenko_beam(spec, path), req.n_elements)
@@ -219,12 +238,16 @@ def _fe_modes(spec, path, req, points, offsets, info) -> ModalBasis:
         fe = assemble_shell_mesh(meshio.read(req.mesh_file), shell_carbody(spec, path).wall, mass=cb.mass_kg)
     else:
         fe = assemble_shell(shell_carbody(spec, path), req.mesh_size)
-    sm = solve_shell(fe, SHELL_ELASTIC_MODES if req.max_frequency_hz is not None else max(20, 4 * req.n_modes))
+    sm = solve_shell(
+        fe, SHELL_ELASTIC_MODES if req.max_frequency_hz is not None else max(20, 4 * req.n_modes)
+    )
     info.update(identification=sm.identification, shell_modes=sm, shell_model=fe)
     return shell_modal_basis(fe, sm, points=points, offsets=offsets, damping_ratio=zeta)
 
 
-def carbody_modes(case, model: str, *, n_modes=4, n_elements=32, mesh_size=0.625, points=None, mesh_file=None):
+def carbody_modes(
+    case, model: str, *, n_modes=4, n_elements=32, mesh_size=0.625, points=None, mesh_file=None
+):
     """Modes of a loaded case's carbody with ``model`` (not through the cache); (ModalBasis, info).
 
     ``mesh_file`` (any quadrilateral mesh meshio reads, e.g. Gmsh ``.msh``) replaces the
@@ -232,7 +255,9 @@ def carbody_modes(case, model: str, *, n_modes=4, n_elements=32, mesh_size=0.625
     """
     if model not in MODELS:
         raise ValueError(f"--model must be one of {MODELS}, got {model!r}")
-    req = ModesRequest(model, n_modes=n_modes, n_elements=n_elements, mesh_size=mesh_size, mesh_file=mesh_file)
+    req = ModesRequest(
+        model, n_modes=n_modes, n_elements=n_elements, mesh_size=mesh_size, mesh_file=mesh_file
+    )
     points = dict(case.vehicle.carbody.modes.points if points is None else points)
     return compute_modes(case.spec, case.path, req, points, cache=False)
 

@@ -81,7 +81,10 @@ def read_uff(path, length_unit=None) -> dict:
     for k, s in enumerate(modes):
         m = float(s.get("modal_m", 0.0) or 0.0)
         if not m > 0:
-            raise _fail(path, f"mode {k + 1} ({float(s.get('freq', 0)):.3f} Hz) has no modal mass (dataset 55 modal_m)")
+            raise _fail(
+                path,
+                f"mode {k + 1} ({float(s.get('freq', 0)):.3f} Hz) has no modal mass (dataset 55 modal_m)",
+            )
         r = np.zeros((len(nums), 3))
         rows = [index.get(int(n)) for n in s["node_nums"]]
         if any(i is None for i in rows):
@@ -164,13 +167,16 @@ def file_modes(
     if abs(extent - length) > EXTENT_TOL * length:
         raise _fail(
             path,
-            f"the nodes span {extent:.4g} m along {axis!r} but the carbody is {length:g} m long "
+            f"the nodes span {extent:.6g} m along {axis!r} but the carbody is {length:g} m long "
             f"(units: {data['units']}; is the axis or the length unit wrong?)",
         )
     centre = 0.5 * (s.min() + s.max()) if centre_m is None else float(centre_m)
     xi = s - centre
     if np.max(np.abs(xi)) > 0.5 * length * (1 + EXTENT_TOL):
-        raise _fail(path, f"with the centre at {centre:.4g} m the nodes reach ξ = {np.max(np.abs(xi)):.4g} m, beyond ±{length / 2:g} m")
+        raise _fail(
+            path,
+            f"with the centre at {centre:.4g} m the nodes reach ξ = {np.max(np.abs(xi)):.4g} m, beyond ±{length / 2:g} m",
+        )
     shapes = data["shapes"]
     amp = np.sum(shapes**2, axis=(1, 2))
     share = np.sum(shapes[:, :, AXES[vertical]] ** 2, axis=1) / np.where(amp > 0, amp, 1.0)
@@ -192,13 +198,28 @@ def file_modes(
         ],
     }
     if not order:
-        raise _fail(path, f"no vertical elastic mode: vertical shares {np.round(share, 3).tolist()} at {np.round(data['f_hz'], 3).tolist()} Hz")
+        raise _fail(
+            path,
+            f"no vertical elastic mode: vertical shares {np.round(share, 3).tolist()} at {np.round(data['f_hz'], 3).tolist()} Hz",
+        )
     w = shapes[order][:, :, AXES[vertical]].T  # (n_nodes, n_kept)
     pos, means = _section_means(np.clip(xi, -length / 2, length / 2), w, length, path)
     zeta = np.where(data["damping_ratio"][order] > 0, data["damping_ratio"][order], damping_ratio)
-    report["damping"] = "file" if np.all(data["damping_ratio"][order] > 0) else "file where given, else structural_damping_ratio"
-    basis = _resampled(pos, means, points, length, data["f_hz"][order], data["modal_mass"][order], zeta,
-                       {"model": "file", "path": str(path), "format": "uff"})
+    report["damping"] = (
+        "file"
+        if np.all(data["damping_ratio"][order] > 0)
+        else "file where given, else structural_damping_ratio"
+    )
+    basis = _resampled(
+        pos,
+        means,
+        points,
+        length,
+        data["f_hz"][order],
+        data["modal_mass"][order],
+        zeta,
+        {"model": "file", "path": str(path), "format": "uff"},
+    )
     return basis, report
 
 
@@ -235,13 +256,21 @@ def _npz_modes(path, length, points):
         raise _fail(path, "no elastic mode")
     # the same resampling as a UFF file: one path from any file to the stations
     basis = _resampled(
-        b.xi, b.shapes, points, length, b.f_hz, b.modal_mass, b.damping_ratio,
+        b.xi,
+        b.shapes,
+        points,
+        length,
+        b.f_hz,
+        b.modal_mass,
+        b.damping_ratio,
         {**b.source, "path": str(path), "format": "npz"},
     )
     report = {
         "path": str(path),
         "units": "SI (carbody modal-data file)",
         "damping": "file",
-        "modes": [{"f_hz": float(f), "label": lab, "kept": True} for f, lab in zip(b.f_hz, b.labels, strict=True)],
+        "modes": [
+            {"f_hz": float(f), "label": lab, "kept": True} for f, lab in zip(b.f_hz, b.labels, strict=True)
+        ],
     }
     return replace(basis, labels=b.labels), report
