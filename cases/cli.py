@@ -31,7 +31,13 @@ def _cmd_paper(args) -> int:
 
     t0 = time.perf_counter()
     with OutputFolder(args.out) as tmp:
-        summary = reproduce(tmp, case=args.case, progress=not args.quiet)
+        summary = reproduce(
+            tmp,
+            case=args.case,
+            progress=not args.quiet,
+            carbody_model=args.carbody_model,
+            modes_file=args.modes,
+        )
     f2 = summary["fig2"]
     print(f"case {summary['case']}: Fig. 2 peaks " + ", ".join(f"{k} {v:.3f}" for k, v in f2.items()))
     print(f"wrote {args.out}/report.md and figures in {time.perf_counter() - t0:.1f} s")
@@ -115,8 +121,15 @@ def _cmd_compare(args) -> int:
         if m.get("refused"):
             print(f"{name:<16} refused: {m['refused']}")
             continue
-        f = m["vert_bend_1_hz"]
-        print(f"{name:<16} VERT-BEND-1 {f:8.4f} Hz  {m['dofs']:>7} DOFs  {m['seconds']:.2f} s")
+        f, p = m["vert_bend_1_hz"], m["frf_300kmh"]
+        print(
+            f"{name:<16} VERT-BEND-1 {f:8.4f} Hz  mu_e {m['mu_e']:.4f}  {m['dofs']:>7} DOFs  {m['seconds']:.2f} s  "
+            f"carbody-centre peak {p['original']['carbody_centre']['peak']:.1f} -> "
+            f"{p['three_element']['carbody_centre']['peak']:.1f} (m/s²)/m with its three-element design"
+        )
+    refused = [n for n, m in result["models"].items() if m.get("refused")]
+    if refused:
+        print(f"refused: {', '.join(refused)}; the other models ran")
     print(f"wrote {args.out}/compare.json, compare.md, compare_frf.png, compare_mac.png")
     return 0
 
@@ -124,9 +137,9 @@ def _cmd_compare(args) -> int:
 def _cmd_design(args) -> int:
     from .absorber import design_rows
     from .plots import schemes_at_speed
-    from .vehicle_file import load_vehicle, speed_m_s
+    from .vehicle_file import speed_m_s
 
-    case = load_vehicle(args.vehicle)
+    case = _load(args, args.vehicle)
     v = case.vehicle
     if not v.equipment:
         raise ValueError(f"{case.path}: the vehicle has no equipment to design mounts for")
@@ -194,6 +207,13 @@ def _cmd_design(args) -> int:
     return 0
 
 
+def _load(args, vehicle):
+    """The vehicle with the carbody model of ``--carbody-model`` or ``--modes`` if given."""
+    from .vehicle_file import load_vehicle
+
+    return load_vehicle(vehicle, carbody_model=args.carbody_model, modes_file=args.modes)
+
+
 def _mount_from_row(kind: str, row: dict):
     from coupling import KelvinVoigt, ThreeElement
 
@@ -204,9 +224,8 @@ def _mount_from_row(kind: str, row: dict):
 
 def _cmd_ride(args) -> int:
     from . import ride
-    from .vehicle_file import load_vehicle
 
-    case = load_vehicle(args.vehicle)
+    case = _load(args, args.vehicle)
     speeds = ride.parse_speeds(args.speeds)
     sweep = ride.run(
         case,
@@ -246,7 +265,7 @@ def _cmd_sweep(args) -> int:
     from .executors import make_executor
     from .study import load_study, run_study, write_results
 
-    study = load_study(args.study)
+    study = load_study(args.study, carbody_model=args.carbody_model, modes_file=args.modes)
     out = Path(args.out or f"out/sweep/{study.name}")
     if out.exists() and not out.is_dir():
         raise ValueError(f"--out {out}: is a file, not a folder")
@@ -295,6 +314,23 @@ def _cmd_check(args) -> int:
     return 0
 
 
+def carbody_options(parser) -> None:
+    """``--carbody-model`` and ``--modes``: the carbody's modes instead of the vehicle file's."""
+    from .carbody_models import MODELS
+
+    g = parser.add_mutually_exclusive_group()
+    g.add_argument(
+        "--carbody-model",
+        default=None,
+        choices=MODELS,
+        help="carbody model instead of the vehicle file's [carbody.modes] source (FE modes come from "
+        "the modal cache, CARBODY_CACHE_DIR or the user cache folder)",
+    )
+    g.add_argument(
+        "--modes", default=None, metavar="FILE", help="carbody modes from a modal-data file (NPZ or UFF)"
+    )
+
+
 OUT_POLICY = (
     "Outputs go to a temporary folder and replace --out DIR as a whole when the run succeeds "
     "(an interrupted or failed run leaves the previous outputs); DIR must be new, empty or "
@@ -335,6 +371,7 @@ def build_parser() -> argparse.ArgumentParser:
     pp = command("paper", "reproduce the seed paper's figures and tables", _cmd_paper, "out/paper")
     pp.add_argument("--case", default="paper_set_a", help="vehicle file or shipped case name")
     pp.add_argument("--quiet", action="store_true", help="no progress bar")
+    carbody_options(pp)
 
     pr = command("refine", "mesh refinement study of the carbody model", _cmd_refine, "out/refine")
     pr.add_argument("vehicle", nargs="?", default="paper_set_a", help="vehicle file or case name")
@@ -364,6 +401,7 @@ def build_parser() -> argparse.ArgumentParser:
     pd.add_argument(
         "--write-scheme", default="three_element", choices=KINDS, help="which design --write-vehicle writes"
     )
+    carbody_options(pd)
 
     pr2 = command("ride", "RMS and Sperling over a speed range for each mount scheme", _cmd_ride, "out/ride")
     pr2.add_argument("vehicle", help="vehicle file or case name")
@@ -376,6 +414,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     pr2.add_argument("--no-designs", action="store_true", help="only the schemes of the vehicle file")
     pr2.add_argument("--quiet", action="store_true", help="no progress bar")
+    carbody_options(pr2)
 
     ps = command("sweep", "run a parameter study (study file or shipped study name)", _cmd_sweep)
     ps.epilog = (
@@ -395,6 +434,7 @@ def build_parser() -> argparse.ArgumentParser:
     ps.add_argument("--retry-failed", action="store_true", help="run again the cases that failed")
     ps.add_argument("--quiet", action="store_true", help="no progress bar")
     ps.add_argument("--out", default=None, help="output folder (default out/sweep/<study name>)")
+    carbody_options(ps)
 
     pm = command("modes", "carbody modes: table, NPZ, VTU and UFF files", _cmd_modes, "out/modes")
     pm.add_argument("vehicle", help="vehicle file or case name")

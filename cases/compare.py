@@ -1,4 +1,11 @@
-"""``carbody compare``: Euler–Bernoulli vs Timoshenko vs shell carbody in one report."""
+"""``carbody compare``: Euler–Bernoulli vs Timoshenko vs shell carbody, with the equipment.
+
+For each model: its vertical modes, φ at the mounts and μ_e from its own VERT-BEND-1, the
+closed-form Kelvin–Voigt and three-element mounts designed on that mode, the FRF peaks at the
+case speed with the original and the designed mounts, and the ride at that speed. A model
+that is refused (e.g. a shell without a clean first vertical bending mode) is reported as
+refused and the others still run. :func:`evaluate_model` is shared with the paper report.
+"""
 
 from __future__ import annotations
 
@@ -7,76 +14,111 @@ from pathlib import Path
 import numpy as np
 
 from coupling import assemble, frequency_response
+from coupling import design as D
+from coupling.ride_sweep import ride_sweep
+from coupling.track import track_spectrum
 from reduction.identify import mac
 from reduction.io import atomic_write
 
 from . import plots
-from .carbody_models import carbody_modes, with_modes
+from .carbody_models import ModesRequest, compute_modes, with_modes
 from .output import write_json, write_text
-from .vehicle_file import load_vehicle
+from .vehicle_file import KMH, load_vehicle, station_points
 
 NAMES = {"eb": "euler_bernoulli", "timoshenko": "timoshenko", "shell": "shell"}
 F_HZ = np.arange(0.2, 30.0, 0.01)
+PEAK_BAND_HZ = (4.0, 20.0)
+RIDE_DURATION_S = 60.0
+
+
+def _peaks(frf, equipment):
+    out = {}
+    for key, name in (("carbody_centre", "carbody_centre"), ("equipment", equipment)):
+        p = frf.peak(name, PEAK_BAND_HZ)
+        out[key] = {"peak_hz": p.f_hz, "peak": p.value}
+    return out
+
+
+def evaluate_model(case, *, speed_kmh: float, ride: bool = True, seed: int = 1) -> tuple[dict, dict]:
+    """One carbody model of a loaded case with the equipment: (summary entry, FRFs by scheme).
+
+    The entry holds ``vert_bend_1_hz``, ``phi_mounts`` (mode value at the mounts with modal
+    mass = carbody mass), ``mu_e``, ``design`` (the closed-form mounts on this model's own
+    VERT-BEND-1, totals and per mount), ``frf_300kmh`` (peaks in 4–20 Hz of the carbody centre
+    and the equipment for the original and designed mounts, at ``speed_kmh``) and, with
+    ``ride``, ``ride_300kmh`` (RMS and Sperling Wz on FRA class 5, 60 s, ``seed``).
+    """
+    v = case.vehicle
+    unit = v.equipment[0]
+    mr = D.mass_ratio(v, unit.name)
+    schemes = {"original": v}
+    design = {}
+    for kind in D.KINDS:
+        mount = D.design_mount(v, unit.name, kind)[0]
+        schemes[kind] = v.with_mount(mount, unit.name)
+        design[kind] = mount.values(unit.n_mounts)
+    speed = speed_kmh * KMH
+    frfs = {s: frequency_response(assemble(sv), F_HZ, speed_m_s=speed) for s, sv in schemes.items()}
+    basis = v.carbody.modes
+    entry = {
+        "vert_bend_1_hz": float(basis.f_hz[basis.labels.index("VERT-BEND-1")])
+        if "VERT-BEND-1" in basis.labels
+        else None,
+        "phi_mounts": mr.phi,
+        "mu_e": mr.mu_e,
+        "design": design,
+        "frf_300kmh": {s: _peaks(frf, unit.name) for s, frf in frfs.items()},
+    }
+    if ride:
+        sweep = ride_sweep(
+            schemes, track_spectrum("fra5"), [speed], duration=RIDE_DURATION_S, seed=seed, progress=False
+        )
+        entry["ride_300kmh"] = {
+            s: {
+                "rms_carbody_centre": float(sweep.get(s, "rms", "carbody_centre")[0]),
+                "sperling_carbody_centre": float(sweep.get(s, "sperling", "carbody_centre")[0]),
+                "rms_equipment": float(sweep.get(s, "rms", unit.name)[0]),
+            }
+            for s in schemes
+        }
+    return entry, frfs
 
 
 def compare(vehicle, out: Path, *, mesh_size=0.625, n_elements=32, n_modes=3, speed_kmh=300.0) -> dict:
-    """Modal frequencies, MAC and vehicle FRFs with each carbody model; writes the report files."""
-    case = load_vehicle(vehicle)
+    """Every carbody model of ``vehicle`` side by side; writes compare.json, compare.md and plots."""
+    base = load_vehicle(vehicle)
+    spec, path = base.spec, base.path
+    kept = base.vehicle.carbody.modes.n_modes
     models, bases, frfs = {}, {}, {}
     for key, name in NAMES.items():
         entry = {"model": key}
+        req = ModesRequest(key, n_modes=max(n_modes, kept), n_elements=n_elements, mesh_size=mesh_size)
         try:
-            basis, info = carbody_modes(
-                case, key, n_modes=n_modes, n_elements=n_elements, mesh_size=mesh_size
-            )
-        except ValueError as exc:  # identification refused: report it, do not stop
+            basis, info = compute_modes(spec, path, req, station_points(spec))
+        except ValueError as exc:  # e.g. the shell shows no vertical bending mode: report it, go on
             entry.update(vert_bend_1_hz=None, dofs=None, seconds=None, refused=str(exc))
             models[name] = entry
             continue
-        entry["dofs"] = int(info["dofs"])
-        entry["seconds"] = float(info["seconds"])
+        entry.update(dofs=int(info["dofs"]), seconds=float(info["seconds"]), cached=bool(info["cached"]))
         entry["modes"] = [
             {"label": lab, "f_hz": float(f)} for lab, f in zip(basis.labels, basis.f_hz, strict=True)
         ]
-        entry["vert_bend_1_hz"] = (
-            float(basis.f_hz[basis.labels.index("VERT-BEND-1")]) if "VERT-BEND-1" in basis.labels else None
-        )
         if "identification" in info:
             entry["identification"] = info["identification"].verdict()
             entry["vert_bend_1_candidates"] = info["identification"].candidates(3)
         bases[name] = basis
-        v = with_modes(case, basis)
-        m = assemble(v)
-        inphase = frequency_response(m, F_HZ, equipment=False)
-        lagged = frequency_response(m, F_HZ, equipment=False, speed_m_s=speed_kmh / 3.6)
-        frfs[name] = (inphase, lagged)
-        entry["frf_inphase_peak"] = {
-            "peak_hz": inphase.peak("carbody_centre").f_hz,
-            "peak": inphase.peak("carbody_centre").value,
-        }
-        entry["frf_300kmh_peak"] = {
-            "peak_hz": lagged.peak("carbody_centre").f_hz,
-            "peak": lagged.peak("carbody_centre").value,
-        }
+        case = _with_basis(base, basis.select(list(range(kept))))
+        result, frfs[name] = evaluate_model(case, speed_kmh=speed_kmh)
+        entry.update(result)
         models[name] = entry
-    # MAC between the models' vertical modes on the shell's stations (or the beams' if no shell)
-    mac_tables = {}
-    names = list(bases)
-    ref = bases.get("shell", bases[names[0]]) if names else None
-    for i, a in enumerate(names):
-        for b in names[i + 1 :]:
-            xi = ref.xi
-            A, B = (
-                bases[a].at(xi) if bases[a].slopes is not None else bases[a].shapes,
-                bases[b].at(xi) if bases[b].slopes is not None else bases[b].shapes,
-            )
-            mac_tables[f"{a}__{b}"] = mac(A, B).tolist()
+    mac_tables = _mac_tables(bases)
     result = {
-        "case": case.name,
+        "case": base.name,
         "settings": {
             "mesh_size_m": mesh_size,
             "n_elements": n_elements,
             "n_modes": n_modes,
+            "modes_in_vehicle": kept,
             "speed_kmh": speed_kmh,
         },
         "models": models,
@@ -84,37 +126,92 @@ def compare(vehicle, out: Path, *, mesh_size=0.625, n_elements=32, n_modes=3, sp
     }
     out = Path(out)
     write_json(out / "compare.json", result)
-    atomic_write(out / "compare_frf.png", lambda p: plots.compare_frf(frfs, p, speed_kmh))
-    atomic_write(out / "compare_mac.png", lambda p: plots.compare_mac(mac_tables, bases, p))
+    atomic_write(out / "compare_frf.png", lambda p: plots.compare_frf(frfs, p, speed_kmh, base.name))
+    if mac_tables:
+        atomic_write(out / "compare_mac.png", lambda p: plots.compare_mac(mac_tables, bases, p))
     write_text(out / "compare.md", _report(result))
     return result
 
 
+def _with_basis(case, basis):
+    from dataclasses import replace
+
+    return replace(case, vehicle=with_modes(case, basis))
+
+
+def _mac_tables(bases) -> dict:
+    """MAC between the models' vertical modes on the shell's stations (or the first model's)."""
+    names = list(bases)
+    if not names:
+        return {}
+    ref = bases.get("shell", bases[names[0]])
+    out = {}
+    for i, a in enumerate(names):
+        for b in names[i + 1 :]:
+            A = bases[a].at(ref.xi) if bases[a].slopes is not None else bases[a].shapes
+            B = bases[b].at(ref.xi) if bases[b].slopes is not None else bases[b].shapes
+            out[f"{a}__{b}"] = mac(A, B).tolist()
+    return out
+
+
+def _f(x, fmt=".3f"):
+    return "–" if x is None else format(x, fmt)
+
+
 def _report(r: dict) -> str:
+    speed = r["settings"]["speed_kmh"]
     lines = [
         f"# Carbody models compared — `{r['case']}`",
         "",
         "All models share the vehicle file's EI and mass; the section's equivalent wall gives the",
-        "Timoshenko shear stiffness and the shell walls (see `[carbody.section]`).",
+        "Timoshenko shear stiffness and the shell walls (see `[carbody.section]`). Mounts are designed",
+        "by the closed forms on each model's own VERT-BEND-1 and mode value at the mounts (on the",
+        "shell: the mean of the left and right mount points on the floor).",
         "",
-        "| model | VERT-BEND-1 [Hz] | modes [Hz] | DOFs | modal solution [s] | carbody-centre peak, in phase [Hz] | at 300 km/h [Hz] |",
+        "| model | VERT-BEND-1 [Hz] | φ at the mounts | μ_e | DOFs | modal solution [s] |",
+        "|---|---|---|---|---|---|",
+    ]
+    for name, m in r["models"].items():
+        if m.get("refused"):
+            lines.append(f"| {name} | refused | – | – | – | – |")
+            continue
+        lines.append(
+            f"| {name} | {m['vert_bend_1_hz']:.4f} | {m['phi_mounts']:.4f} | {m['mu_e']:.4f} | {m['dofs']} | "
+            f"{m['seconds']:.2f}{' (cached)' if m.get('cached') else ''} |"
+        )
+    lines += ["", f"## Designed mounts (per mount) and FRF peaks at {speed:g} km/h (4–20 Hz)", ""]
+    lines += [
+        "| model | scheme | k [kN/m] | k_b [kN/m] | c [kN s/m] | carbody centre peak [(m/s²)/m] at [Hz] | equipment peak [(m/s²)/m] at [Hz] |",
         "|---|---|---|---|---|---|---|",
     ]
     for name, m in r["models"].items():
-        if m.get("vert_bend_1_hz") is None and "refused" in m:
-            lines.append(f"| {name} | refused | – | – | – | – | – |")
+        if m.get("refused"):
             continue
-        f1 = m["vert_bend_1_hz"]
-        modes = ", ".join(f"{x['label']} {x['f_hz']:.3f}" for x in m["modes"])
-        lines.append(
-            f"| {name} | {'refused' if f1 is None else f'{f1:.4f}'} | {modes} | {m['dofs']} | {m['seconds']:.2f} | "
-            f"{m['frf_inphase_peak']['peak_hz']:.3f} | {m['frf_300kmh_peak']['peak_hz']:.3f} |"
-        )
+        for scheme, p in m["frf_300kmh"].items():
+            d = m["design"].get(scheme, {})
+            k = d.get("k_per_mount_n_per_m")
+            kb = d.get("kb_per_mount_n_per_m")
+            c = d.get("c_per_mount_ns_per_m")
+            lines.append(
+                f"| {name} | {scheme} | {_f(None if k is None else k / 1e3, '.1f')} | {_f(None if kb is None else kb / 1e3, '.1f')} | "
+                f"{_f(None if c is None else c / 1e3, '.2f')} | {p['carbody_centre']['peak']:.1f} at {p['carbody_centre']['peak_hz']:.2f} | "
+                f"{p['equipment']['peak']:.1f} at {p['equipment']['peak_hz']:.2f} |"
+            )
+    lines += ["", f"## Ride at {speed:g} km/h (FRA class 5, {RIDE_DURATION_S:g} s)", ""]
+    lines += [
+        "| model | scheme | RMS carbody centre [m/s²] | Wz carbody centre | RMS equipment [m/s²] |",
+        "|---|---|---|---|---|",
+    ]
+    for name, m in r["models"].items():
+        for scheme, q in m.get("ride_300kmh", {}).items():
+            lines.append(
+                f"| {name} | {scheme} | {q['rms_carbody_centre']:.4f} | {q['sperling_carbody_centre']:.3f} | {q['rms_equipment']:.4f} |"
+            )
     for name, m in r["models"].items():
         if "identification" in m:
             lines += ["", f"Shell identification: {m['identification']}."]
-        if "refused" in m:
-            lines += ["", f"{name}: {m['refused']}"]
+        if m.get("refused"):
+            lines += ["", f"{name} refused: {m['refused']}"]
     lines += ["", "## MAC between the models' vertical modes", ""]
     for pair, table in r["mac"].items():
         a, b = pair.split("__")

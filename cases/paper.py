@@ -29,7 +29,7 @@ from reduction.io import atomic_write
 
 from . import absorber, plots, report
 from .output import write_json, write_text
-from .vehicle_file import VehicleCase, carbody_model, load_vehicle, speed_m_s
+from .vehicle_file import VehicleCase, describe_carbody_model, load_vehicle, speed_m_s
 
 DEFAULT_CASE = "paper_set_a"
 OTHER_CASES = ("paper_set_b",)
@@ -89,13 +89,24 @@ def _peaks_300(frf: FrequencyResponse, equipment: str) -> dict:
     )
 
 
-def reproduce(out_dir="out/paper", case=DEFAULT_CASE, others=OTHER_CASES, progress=True) -> dict:
-    """Run the paper reproduction and write its files to ``out_dir``. Returns the summary."""
+def reproduce(
+    out_dir="out/paper",
+    case=DEFAULT_CASE,
+    others=OTHER_CASES,
+    progress=True,
+    carbody_model=None,
+    modes_file=None,
+) -> dict:
+    """Run the paper reproduction and write its files to ``out_dir``. Returns the summary.
+
+    ``carbody_model`` replaces the carbody source of every case; ``modes_file`` (a modal-data
+    file) that of the main case only.
+    """
     names = [case, *[c for c in others if c != case]]
     steps = tqdm(total=3 * len(names) + 8, desc="carbody paper", disable=not progress)
     cases, figs2, frfs = {}, {}, {}
-    for name in names:
-        c = load_vehicle(name)
+    for i, name in enumerate(names):
+        c = load_vehicle(name, carbody_model=carbody_model, modes_file=modes_file if i == 0 else None)
         cases[c.name] = c
         steps.update()
         figs2[c.name] = fig2(c)
@@ -201,7 +212,7 @@ def reproduce(out_dir="out/paper", case=DEFAULT_CASE, others=OTHER_CASES, progre
         },
         "paper_stated": default.paper.model_dump(exclude_none=True),
         "cases": {n: {"description": c.description, "file": c.path.name} for n, c in cases.items()},
-        "carbody_model": carbody_model(default),
+        "carbody_model": describe_carbody_model(default),
     }
     steps.update()
 

@@ -285,20 +285,31 @@ def convergence(h, errors, path, title):
     _save(fig, path)
 
 
-def compare_frf(frfs, path, speed_kmh):
-    """Carbody-centre FRF with each carbody model's modes: in phase and at a speed."""
-    fig, axs = plt.subplots(1, 2, figsize=(11, 4))
-    for name, (inphase, lagged) in frfs.items():
-        axs[0].plot(inphase.f_hz, inphase.magnitude("carbody_centre"), label=name)
-        axs[1].plot(lagged.f_hz, lagged.magnitude("carbody_centre"), label=name)
-    axs[0].set_title("in-phase input", fontsize=9)
-    axs[1].set_title(f"time-lagged input, {speed_kmh:g} km/h", fontsize=9)
-    for ax in axs:
-        ax.set_xlim(0, 20)
-        ax.set_xlabel("frequency [Hz]")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
-    axs[0].set_ylabel("carbody-centre acceleration [(m/s²)/m]")
+MODEL_NAMES = {"euler_bernoulli": "Euler–Bernoulli beam", "timoshenko": "Timoshenko beam", "shell": "shell"}
+
+
+def compare_frf(frfs, path, speed_kmh, case_name=""):
+    """Carbody-centre FRF at a speed with each carbody model's modes: original mounts (dashed)
+    and the three-element mounts designed on that model (solid), one colour per model."""
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    for i, (name, by_scheme) in enumerate(frfs.items()):
+        colour = f"C{i}"
+        label = MODEL_NAMES.get(name, name)
+        for scheme, style, what in (
+            ("original", "--", "original mounts"),
+            ("three_element", "-", "designed three-element mounts"),
+        ):
+            if scheme in by_scheme:
+                frf = by_scheme[scheme]
+                ax.plot(
+                    frf.f_hz, frf.magnitude("carbody_centre"), style, color=colour, label=f"{label}, {what}"
+                )
+    ax.set_xlim(0, 20)
+    ax.set_xlabel("frequency [Hz]")
+    ax.set_ylabel("carbody-centre acceleration per track input [(m/s²)/m]")
+    ax.set_title(f"{case_name}: carbody models at {speed_kmh:g} km/h (time-lagged input)", fontsize=10)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
     _save(fig, path)
 
 

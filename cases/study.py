@@ -75,6 +75,8 @@ class Study:
     plots: tuple = ()
     path: str = ""
     fingerprint: str = ""
+    carbody_model: str | None = None
+    modes_file: str | None = None
 
     def cases(self) -> list[dict]:
         """Every combination of the axis values, in axis order, each with its ``case_id``."""
@@ -139,7 +141,14 @@ def _against_vehicle(spec, case) -> list:
     return out
 
 
-def load_study(path) -> Study:
+def _file_digest(path):
+    """SHA-256 of a file's content (None for no file): a case id follows what the file holds."""
+    if path is None:
+        return None
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def load_study(path, *, carbody_model=None, modes_file=None) -> Study:
     """Read and check a study file (a path or a shipped study name) and the vehicle it names.
 
     Raises
@@ -157,7 +166,7 @@ def load_study(path) -> Study:
     candidate = (path.parent / vehicle).resolve()
     if candidate.is_file():
         vehicle = str(candidate)
-    case = load_vehicle(vehicle)
+    case = load_vehicle(vehicle, carbody_model=carbody_model, modes_file=modes_file)
     problems = _against_vehicle(spec, case)
     if problems:
         raise InputError(path, problems)
@@ -166,6 +175,7 @@ def load_study(path) -> Study:
     resolved = {
         "format": RESULT_FORMAT,
         "vehicle": case.spec.model_dump(mode="json"),
+        "carbody": {"model": carbody_model, "modes_file": _file_digest(modes_file)},
         "settings": settings,
         "collect": collect,
         "points": points,
@@ -181,6 +191,8 @@ def load_study(path) -> Study:
         plots=tuple(spec.outputs.plot),
         path=str(path),
         fingerprint=fingerprint,
+        carbody_model=carbody_model,
+        modes_file=None if modes_file is None else str(Path(modes_file).resolve()),
     )
 
 
@@ -188,12 +200,12 @@ def load_study(path) -> Study:
 
 
 @functools.lru_cache(maxsize=8)
-def _vehicle_case(vehicle: str, fingerprint: str):
+def _vehicle_case(vehicle: str, fingerprint: str, carbody_model=None, modes_file=None):
     """The study's vehicle, read once per process; ``fingerprint`` (of the study, which covers the
     vehicle file's content) keys the cache, so an edited file is read again."""
     from .vehicle_file import load_vehicle
 
-    return load_vehicle(vehicle)
+    return load_vehicle(vehicle, carbody_model=carbody_model, modes_file=modes_file)
 
 
 def _fe_modes(case, n_elements: int, n_modes: int, cache_dir):
@@ -228,7 +240,7 @@ def _fe_modes(case, n_elements: int, n_modes: int, cache_dir):
 def _vehicle_for(study: Study, params: dict, cache_dir):
     from coupling import design as D
 
-    case = _vehicle_case(study.vehicle, study.fingerprint)
+    case = _vehicle_case(study.vehicle, study.fingerprint, study.carbody_model, study.modes_file)
     s = {**study.settings, **params}
     v = case.vehicle
     if s["modes"] == "fem" or "n_elements" in params:

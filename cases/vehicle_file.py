@@ -143,7 +143,7 @@ def station_points(spec: VehicleFile) -> dict:
     return points
 
 
-def carbody_model(case: VehicleCase) -> dict:
+def describe_carbody_model(case: VehicleCase) -> dict:
     """What the carbody model was, for summaries: source, modes kept, mesh or file, DOFs, the
     kept modes' frequencies [Hz] and, where it applies, the lateral offsets and the file report."""
     info, basis = case.modes_info, case.vehicle.carbody.modes

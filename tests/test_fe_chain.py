@@ -289,3 +289,59 @@ def test_a_uff_file_without_units_reads_with_its_length_unit(tmp_path):
     case = load_vehicle(_file_vehicle(tmp_path, 'path = "beam.uff"\nlength_unit = "mm"'))
     assert case.vehicle.carbody.modes.f_hz[0] == pytest.approx(10.2917, rel=1e-4)
     assert "length_unit = 'mm'" in case.modes_info["file_report"]["units"]
+
+
+# --- the commands take another carbody model ------------------------------------------------------
+
+
+def test_design_and_ride_take_the_carbody_model_or_a_modal_file(tmp_path, capsys):
+    import json
+
+    from cases.cli import main
+    from reduction import save_modal_basis
+
+    assert main(["design", "paper_set_a", "--carbody-model", "timoshenko", "--out", str(tmp_path / "d")]) == 0
+    d = json.loads((tmp_path / "d" / "designs.json").read_text())
+    assert d["target_mode_hz"] == pytest.approx(8.8625, rel=1e-4)
+    save_modal_basis(
+        load_vehicle("paper_set_a", carbody_model="timoshenko").vehicle.carbody.modes, tmp_path / "t.npz"
+    )
+    args = ["ride", "paper_set_a", "--speeds", "300", "--duration", "10", "--no-designs", "--quiet"]
+    assert main([*args, "--modes", str(tmp_path / "t.npz"), "--out", str(tmp_path / "r1")]) == 0
+    assert main([*args, "--carbody-model", "timoshenko", "--out", str(tmp_path / "r2")]) == 0
+    assert main([*args, "--out", str(tmp_path / "r3")]) == 0
+    r1, r2, r3 = (
+        json.loads((tmp_path / r / "ride.json").read_text())["schemes"]["original"]["rms"]["carbody_centre"][
+            0
+        ]
+        for r in ("r1", "r2", "r3")
+    )
+    assert r1 == pytest.approx(r2, rel=1e-6) and r1 != pytest.approx(r3, rel=1e-3)
+    capsys.readouterr()
+    assert (
+        main(
+            [*args, "--modes", str(tmp_path / "t.npz"), "--carbody-model", "eb", "--out", str(tmp_path / "x")]
+        )
+        == 2
+    )
+    assert "not allowed with argument" in capsys.readouterr().err
+
+
+def test_paper_records_the_carbody_model_it_ran(tmp_path):
+    import json
+
+    from cases.cli import main
+
+    assert main(["paper", "--carbody-model", "timoshenko", "--quiet", "--out", str(tmp_path / "p")]) == 0
+    s = json.loads((tmp_path / "p" / "summary.json").read_text())
+    cm = s["carbody_model"]
+    assert cm["source"] == "timoshenko" and cm["n_elements"] == 32 and cm["dofs"] == 130
+    assert cm["f_hz"][0] == pytest.approx(8.8625, rel=1e-4) and cm["labels"] == ["VERT-BEND-1"]
+
+
+def test_a_study_on_another_carbody_model_has_its_own_cases(tmp_path):
+    from cases.study import load_study
+
+    a = load_study("ride_speed_seed")
+    b = load_study("ride_speed_seed", carbody_model="timoshenko")
+    assert not {c["case_id"] for c in a.cases()} & {c["case_id"] for c in b.cases()}

@@ -213,6 +213,18 @@ def test_compare_command(tmp_path):
     assert 0.80 < ti / eb < 0.92  # shear deformation of the equivalent box
     assert sh == pytest.approx(ti, rel=0.03)  # stiff (x10) walls: little section distortion
     assert r["mac"]["euler_bernoulli__timoshenko"][0][0] > 0.99
+    # the equipment is carried: each model's mounts are designed on its own mode (Den Hartog:
+    # k = m_e (ω_r / (1 + μ_e))², computed here), and lower its 300 km/h equipment peak
+    for m in models.values():
+        w = 2 * np.pi * m["vert_bend_1_hz"] / (1 + m["mu_e"])
+        assert m["design"]["kelvin_voigt"]["k_total_n_per_m"] == pytest.approx(3000.0 * w**2, rel=1e-9)
+        assert m["design"]["kelvin_voigt"]["k_per_mount_n_per_m"] == pytest.approx(3000.0 * w**2 / 4, rel=1e-9)
+        frf = m["frf_300kmh"]
+        for scheme in ("kelvin_voigt", "three_element"):
+            assert frf[scheme]["equipment"]["peak"] < 0.75 * frf["original"]["equipment"]["peak"]
+            assert set(m["ride_300kmh"][scheme]) == {"rms_carbody_centre", "sperling_carbody_centre", "rms_equipment"}
+    # φ at the mounts comes from the model in use: the shell's floor is not the beam's centre line
+    assert models["shell"]["phi_mounts"] != pytest.approx(models["timoshenko"]["phi_mounts"], rel=1e-3)
 
 
 def test_refine_command_for_timoshenko_and_shell(tmp_path):
