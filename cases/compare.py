@@ -39,21 +39,24 @@ def _peaks(frf, equipment):
     return out
 
 
-def evaluate_model(case, *, speed_kmh: float, ride: bool = True, seed: int = 1) -> tuple[dict, dict]:
+def evaluate_model(
+    case, *, speed_kmh: float, ride: bool = True, seed: int = 1, designs: bool = True
+) -> tuple[dict, dict]:
     """One carbody model of a loaded case with the equipment: (summary entry, FRFs by scheme).
 
     The entry holds ``vert_bend_1_hz``, ``phi_mounts`` (mode value at the mounts with modal
     mass = carbody mass), ``mu_e``, ``design`` (the closed-form mounts on this model's own
     VERT-BEND-1, totals and per mount), ``frf_300kmh`` (peaks in 4–20 Hz of the carbody centre
     and the equipment for the original and designed mounts, at ``speed_kmh``) and, with
-    ``ride``, ``ride_300kmh`` (RMS and Sperling Wz on FRA class 5, 60 s, ``seed``).
+    ``ride``, ``ride_300kmh`` (RMS and Sperling Wz on FRA class 5, 60 s, ``seed``). Without
+    ``designs`` only the original mounts are evaluated.
     """
     v = case.vehicle
     unit = v.equipment[0]
     mr = D.mass_ratio(v, unit.name)
     schemes = {"original": v}
     design = {}
-    for kind in D.KINDS:
+    for kind in D.KINDS if designs else ():
         mount = D.design_mount(v, unit.name, kind)[0]
         schemes[kind] = v.with_mount(mount, unit.name)
         design[kind] = mount.values(unit.n_mounts)

@@ -27,7 +27,7 @@ from coupling.ride_sweep import ride_sweep
 from coupling.track import track_spectrum
 from reduction.io import atomic_write
 
-from . import absorber, plots, report
+from . import absorber, model_study, plots, report
 from .output import write_json, write_text
 from .vehicle_file import VehicleCase, describe_carbody_model, load_vehicle, speed_m_s
 
@@ -103,7 +103,7 @@ def reproduce(
     file) that of the main case only.
     """
     names = [case, *[c for c in others if c != case]]
-    steps = tqdm(total=3 * len(names) + 8, desc="carbody paper", disable=not progress)
+    steps = tqdm(total=3 * len(names) + 10, desc="carbody paper", disable=not progress)
     cases, figs2, frfs = {}, {}, {}
     for i, name in enumerate(names):
         c = load_vehicle(name, carbody_model=carbody_model, modes_file=modes_file if i == 0 else None)
@@ -215,6 +215,14 @@ def reproduce(
         "carbody_model": describe_carbody_model(default),
     }
     steps.update()
+    # the carbody model behind it: the three FE models side by side, and the mode count
+    models, model_frfs = model_study.models_side_by_side(default, speed_kmh)
+    steps.update()
+    summary["carbody_models"] = models
+    summary["mode_count"] = {
+        src: model_study.mode_count(default, src, speed_kmh) for src in model_study.MODE_COUNT_MODELS
+    }
+    steps.update()
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -262,6 +270,7 @@ def reproduce(
             frf_schemes, eq_name, p, speed_kmh, "Fig. 13 — equipment"
         ),
         "fig14.png": lambda p: plots.fig14(hinf, opt, mass, p),
+        "carbody_models.png": lambda p: plots.compare_frf(model_frfs, p, speed_kmh, default.name),
         "fig16.png": lambda p: plots.ride(
             sweep,
             "rms",

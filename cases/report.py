@@ -87,6 +87,7 @@ def paper_report(summary: dict, cases: dict) -> str:
     ]
     lines += dva_section(summary)
     lines += ride_section(summary)
+    lines += carbody_model_section(summary)
     lines += [
         f"## Damped modes of `{default}` (original mounts)",
         "",
@@ -240,4 +241,80 @@ def ride_section(summary: dict) -> list[str]:
         "(Figs 12–13) and in the equipment's own motion.",
         "",
     ]
+    return lines
+
+
+MODEL_TEXT = {"euler_bernoulli": "Euler–Bernoulli beam", "timoshenko": "Timoshenko beam", "shell": "shell"}
+
+
+def carbody_model_section(summary: dict) -> list[str]:
+    """The three carbody models side by side with their designed mounts, and the mode count."""
+    cm, models = summary["carbody_model"], summary["carbody_models"]
+    speed = summary["speed_kmh"]
+    lines = [
+        "## Carbody model",
+        "",
+        f"The vehicle above ran on the `{cm['source']}` carbody ({cm['dofs']} DOFs, kept modes "
+        + ", ".join(f"{lab} {f:.3f} Hz" for lab, f in zip(cm["labels"], cm["f_hz"], strict=True))
+        + "). Below, the same vehicle on each FE model: φ at the mounts and μ_e come from the model in use",
+        "(on the shell, the mean of the left and right mount points on the floor), and the closed-form",
+        f"mounts (per mount) are designed on that model's own VERT-BEND-1. FRF peaks in 4–20 Hz at {speed:g} km/h,",
+        "ride at the same speed on FRA class 5 (60 s).",
+        "",
+        "| model | VERT-BEND-1 [Hz] | φ at mounts | μ_e | scheme | k / k_b [kN/m] | c [kN s/m] | carbody peak [(m/s²)/m] at [Hz] | equipment peak at [Hz] | RMS carbody [m/s²] | Wz carbody | RMS equipment [m/s²] |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for name, m in models.items():
+        if m.get("refused"):
+            lines.append(f"| {MODEL_TEXT.get(name, name)} | refused: {m['refused']} |" + " |" * 10)
+            continue
+        for scheme, p in m["frf_300kmh"].items():
+            d = m["design"].get(scheme, {})
+            k, kb, c = (
+                d.get(f"{x}_per_mount_{u}")
+                for x, u in (("k", "n_per_m"), ("kb", "n_per_m"), ("c", "ns_per_m"))
+            )
+            kk = "–" if k is None else f"{k / 1e3:.1f}" + ("" if kb is None else f" / {kb / 1e3:.1f}")
+            q = m["ride_300kmh"][scheme]
+            head = (
+                f"| {MODEL_TEXT.get(name, name)} | {m['vert_bend_1_hz']:.4f} | {m['phi_mounts']:.4f} | {m['mu_e']:.4f}"
+                if scheme == "original"
+                else "| | | |"
+            )
+            lines.append(
+                f"{head} | {scheme} | {kk} | {'–' if c is None else f'{c / 1e3:.2f}'} | "
+                f"{p['carbody_centre']['peak']:.1f} at {p['carbody_centre']['peak_hz']:.2f} | "
+                f"{p['equipment']['peak']:.1f} at {p['equipment']['peak_hz']:.2f} | "
+                f"{q['rms_carbody_centre']:.4f} | {q['sperling_carbody_centre']:.3f} | {q['rms_equipment']:.4f} |"
+            )
+    lines += [
+        "",
+        "![Carbody models](carbody_models.png)",
+        "",
+        "### How many carbody modes does the ride need?",
+        "",
+        "The paper keeps the first vertical bending mode only. The same vehicle (original mounts) with",
+        f"1, 2, … vertical modes kept, FRF peaks and ride at {speed:g} km/h:",
+        "",
+        "| model | modes kept | highest kept [Hz] | carbody peak [(m/s²)/m] at [Hz] | equipment peak at [Hz] | RMS carbody [m/s²] | Wz carbody | RMS equipment [m/s²] |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for source, rows in summary["mode_count"].items():
+        for r in rows:
+            lines.append(
+                f"| {source} | {r['n_modes']} | {r['highest_mode_hz']:.2f} | {r['carbody_centre_peak']:.1f} at {r['carbody_centre_peak_hz']:.2f} | "
+                f"{r['equipment_peak']:.1f} at {r['equipment_peak_hz']:.2f} | {r['rms_carbody_centre']:.4f} | "
+                f"{r['sperling_carbody_centre']:.3f} | {r['rms_equipment']:.4f} |"
+            )
+    for source, rows in summary["mode_count"].items():
+        if len(rows) > 1:
+            first, last = rows[0], rows[-1]
+            d = 100 * (first["rms_carbody_centre"] / last["rms_carbody_centre"] - 1)
+            lines.append("")
+            lines.append(
+                f"{source}: one mode against {last['n_modes']} changes the carbody-centre RMS by {d:+.2f} % "
+                f"and the equipment peak by {100 * (first['equipment_peak'] / last['equipment_peak'] - 1):+.2f} %; "
+                "antisymmetric modes leave the centre and a centred unit untouched."
+            )
+    lines.append("")
     return lines

@@ -117,7 +117,9 @@ def test_paper_absorber_summary(paper_out):
     assert set(t3["kelvin_voigt"]) >= {"k_per_mount_n_per_m", "c_per_mount_ns_per_m"}
     assert set(t3["three_element"]) >= {"k_per_mount_n_per_m", "kb_per_mount_n_per_m", "c_per_mount_ns_per_m"}
     # per mount, 3000 kg on 4 mounts, first bending at 10.29 Hz (model.md §8 used 10.3 Hz)
-    assert t3["three_element"]["k_per_mount_n_per_m"] == pytest.approx(1.539e6 * (10.2917 / 10.3) ** 2, rel=2e-3)
+    assert t3["three_element"]["k_per_mount_n_per_m"] == pytest.approx(
+        1.539e6 * (10.2917 / 10.3) ** 2, rel=2e-3
+    )
     for scheme in ("kelvin_voigt", "three_element"):
         assert t3[scheme]["reduction_pct"]["equipment"] > 30
         assert (
@@ -279,3 +281,31 @@ def test_ride_command_with_a_measured_profile(tmp_path, capsys):
     )
     assert "the profile is" in capsys.readouterr().err
     assert not (tmp_path / "x").exists()
+
+
+def test_paper_reports_the_carbody_models_and_the_mode_count(paper_out):
+    s = json.loads((paper_out / "summary.json").read_text())
+    models = s["carbody_models"]
+    assert set(models) == {"euler_bernoulli", "timoshenko", "shell"}
+    eb, sh = models["euler_bernoulli"], models["shell"]
+    # the main case runs on the FE beam: its row repeats the main results (other frequency grid)
+    assert eb["frf_300kmh"]["original"]["equipment"]["peak"] == pytest.approx(
+        s["frf_300kmh"]["paper_set_a"]["equipment"]["peak"], rel=1e-5
+    )
+    assert eb["mu_e"] == pytest.approx(s["dva"]["mass_ratio"]["mu_e"], rel=1e-9)
+    # each model designs on its own mode: the shell's lower bending frequency gives softer mounts
+    assert (
+        sh["design"]["kelvin_voigt"]["k_total_n_per_m"]
+        < 0.8 * eb["design"]["kelvin_voigt"]["k_total_n_per_m"]
+    )
+    rows = s["mode_count"]
+    assert [r["n_modes"] for r in rows["eb"]] == [1, 2, 3, 4, 5, 6] and len(rows["shell"]) >= 2
+    # antisymmetric modes (2, 4, 6) do not move the centre or the centred unit: exactly the same ride
+    for a, b in ((0, 1), (2, 3), (4, 5)):
+        assert rows["eb"][b]["rms_carbody_centre"] == pytest.approx(
+            rows["eb"][a]["rms_carbody_centre"], rel=1e-9
+        )
+    assert rows["eb"][2]["rms_carbody_centre"] != pytest.approx(rows["eb"][0]["rms_carbody_centre"], rel=1e-4)
+    assert (paper_out / "carbody_models.png").stat().st_size > 500
+    text = (paper_out / "report.md").read_text()
+    assert "## Carbody model" in text and "How many carbody modes" in text
