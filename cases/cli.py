@@ -38,6 +38,7 @@ def _cmd_paper(args) -> int:
             carbody_model=args.carbody_model,
             modes_file=args.modes,
         )
+    _print_file_report(summary["carbody_model"].get("file"))
     f2 = summary["fig2"]
     print(f"case {summary['case']}: Fig. 2 peaks " + ", ".join(f"{k} {v:.3f}" for k, v in f2.items()))
     print(f"wrote {args.out}/report.md and figures in {time.perf_counter() - t0:.1f} s")
@@ -137,7 +138,7 @@ def _cmd_compare(args) -> int:
 def _cmd_design(args) -> int:
     from .absorber import design_rows
     from .plots import schemes_at_speed
-    from .vehicle_file import speed_m_s
+    from .vehicle_file import describe_carbody_model, speed_m_s
 
     case = _load(args, args.vehicle)
     v = case.vehicle
@@ -157,6 +158,7 @@ def _cmd_design(args) -> int:
         "speed_kmh": args.speed,
         "mass_ratio": {"phi": mr.phi, "mu": mr.mu, "mu_e": mr.mu_e, "mu_refined": mr.mu_refined},
         "target_mode_hz": mr.omega_r / (2 * np.pi),
+        "carbody_model": describe_carbody_model(case),
         "designs": rows,
     }
     where = "in-phase input" if speed is None else f"{args.speed:g} km/h"
@@ -211,7 +213,19 @@ def _load(args, vehicle):
     """The vehicle with the carbody model of ``--carbody-model`` or ``--modes`` if given."""
     from .vehicle_file import load_vehicle
 
-    return load_vehicle(vehicle, carbody_model=args.carbody_model, modes_file=args.modes)
+    case = load_vehicle(vehicle, carbody_model=args.carbody_model, modes_file=args.modes)
+    _print_file_report(case.modes_info.get("file_report"))
+    return case
+
+
+def _print_file_report(report) -> None:
+    """Which modes of a modal-data file were kept and which dropped, and why."""
+    if not report:
+        return
+    print(f"carbody modes from {report['path']} ({report['units']}):")
+    for m in report["modes"]:
+        share = f", vertical share {m['vertical_share']:.2f}" if "vertical_share" in m else ""
+        print(f"  {m['f_hz']:9.3f} Hz{share}: {'kept' if m['kept'] else 'dropped, ' + m['why']}")
 
 
 def _mount_from_row(kind: str, row: dict):
@@ -224,6 +238,7 @@ def _mount_from_row(kind: str, row: dict):
 
 def _cmd_ride(args) -> int:
     from . import ride
+    from .vehicle_file import describe_carbody_model
 
     case = _load(args, args.vehicle)
     speeds = ride.parse_speeds(args.speeds)
@@ -238,7 +253,7 @@ def _cmd_ride(args) -> int:
         profile_csv=args.profile,
     )
     with OutputFolder(args.out) as tmp:
-        ride.write(sweep, tmp, case.name)
+        ride.write(sweep, tmp, case.name, describe_carbody_model(case))
     print(
         f"{case.name}: {sweep.settings['spectrum']}, {args.duration:g} s"
         + ("" if args.profile else f", seed {args.seed}")

@@ -72,11 +72,13 @@ def run(
     )
 
 
-def write(sweep: RideSweep, out_dir, case_name: str) -> list[Path]:
-    """ride.csv, ride.json, ride_rms.png, ride_sperling.png (each written atomically)."""
+def write(sweep: RideSweep, out_dir, case_name: str, carbody_model: dict | None = None) -> list[Path]:
+    """ride.csv, ride.json, ride_rms.png, ride_sperling.png (each written atomically);
+    ``carbody_model`` (what the carbody modes were) goes into ride.json."""
     out = Path(out_dir)
     data = {
         "case": case_name,
+        "carbody_model": carbody_model,
         "speeds_kmh": sweep.speeds_kmh.tolist(),
         "settings": sweep.settings,
         "method_agreement": sweep.method_agreement,

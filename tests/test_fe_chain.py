@@ -345,3 +345,33 @@ def test_a_study_on_another_carbody_model_has_its_own_cases(tmp_path):
     a = load_study("ride_speed_seed")
     b = load_study("ride_speed_seed", carbody_model="timoshenko")
     assert not {c["case_id"] for c in a.cases()} & {c["case_id"] for c in b.cases()}
+
+
+def test_the_commands_say_which_file_modes_were_kept(tmp_path, capsys):
+    import json
+
+    from cases.cli import main
+
+    _beam_uff(tmp_path / "beam.uff")
+    args = [
+        "ride",
+        "paper_set_a",
+        "--modes",
+        str(tmp_path / "beam.uff"),
+        "--speeds",
+        "300",
+        "--duration",
+        "10",
+    ]
+    assert main([*args, "--no-designs", "--quiet", "--out", str(tmp_path / "r")]) == 0
+    out = capsys.readouterr().out
+    assert "0.000 Hz, vertical share 1.00: dropped, rigid-body mode" in out
+    assert "6.500 Hz, vertical share 0.00: dropped, vertical share below 0.5" in out
+    assert "10.292 Hz, vertical share 1.00: kept" in out
+    cm = json.loads((tmp_path / "r" / "ride.json").read_text())["carbody_model"]
+    assert (
+        cm["source"] == "file"
+        and cm["path"].endswith("beam.uff")
+        and cm["f_hz"][0] == pytest.approx(10.2917, rel=1e-5)
+    )
+    assert [m["kept"] for m in cm["file"]["modes"]] == [False, True, True, True, False]
