@@ -133,6 +133,7 @@ def _beam_uff(
     x0_mm=1000.0,
     lf=1000.0,
     ff=1.0,
+    nodes_set=15,
 ):
     """An analytical free-free beam written straight with pyuff: by default mm-N-tonne (UFF 164
     factors ``lf`` = 1000, ``ff`` = 1: SI = file / factor), nodes every L/(n-1), shapes scaled by
@@ -158,8 +159,9 @@ def _beam_uff(
             mode="add",
         )
     nodes = np.arange(1, n_nodes + 1)
+    prepare = pyuff.prepare_15 if nodes_set == 15 else pyuff.prepare_2411
     uff.write_sets(
-        pyuff.prepare_15(
+        prepare(
             node_nums=nodes,
             def_cs=np.zeros(n_nodes, dtype=int),
             disp_cs=np.zeros(n_nodes, dtype=int),
@@ -226,9 +228,11 @@ def _file_vehicle(tmp_path, modes_table):
     return _file(tmp_path, text)
 
 
-@pytest.mark.parametrize(("lf", "ff"), [(1000.0, 1.0), (1000.0, 1e-3), (1.0, 1.0)])  # mm-N-t, mm-kN, SI
-def test_a_uff_file_from_an_independent_beam_gives_the_analytical_vehicle(tmp_path, lf, ff):
-    _beam_uff(tmp_path / "beam.uff", lf=lf, ff=ff)
+@pytest.mark.parametrize(
+    ("lf", "ff", "nodes_set"), [(1000.0, 1.0, 15), (1000.0, 1e-3, 15), (1.0, 1.0, 15), (1000.0, 1.0, 2411)]
+)  # mm-N-t, mm-kN and SI; nodes as dataset 15 or 2411
+def test_a_uff_file_from_an_independent_beam_gives_the_analytical_vehicle(tmp_path, lf, ff, nodes_set):
+    _beam_uff(tmp_path / "beam.uff", lf=lf, ff=ff, nodes_set=nodes_set)
     p = _file_vehicle(tmp_path, 'path = "beam.uff"')
     case = load_vehicle(p)
     report = case.modes_info["file_report"]
