@@ -12,10 +12,10 @@ import time
 import numpy as np
 
 from cases import load_vehicle
-from cases.absorber import HINF_MUS, TUNING_BAND
-from coupling import design as D
-from coupling import dva
-from coupling.frf import input_vector, output_rows, wheelset_response
+from cases.absorber_tables import HINF_MUS, TUNING_BAND
+from coupling.absorber import theory as dva
+from coupling.absorber import tuning as D
+from coupling.model.frf import input_vector, output_rows, wheelset_response
 
 from ._timing import best_time
 

@@ -14,11 +14,11 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from cases import load_vehicle
-from cases.ride import run as ride_run
+from cases.ride_cmd import run as ride_run
 from coupling import assemble
-from coupling import design as D
-from coupling.timedomain import TimeSolver
-from coupling.track import synthesize_ifft, track_spectrum, wheelset_inputs
+from coupling.absorber import tuning as D
+from coupling.ride.timedomain import TimeSolver
+from coupling.ride.track import synthesize_ifft, track_spectrum, wheelset_inputs
 
 from ._timing import best_time
 

@@ -136,7 +136,7 @@ def _cmd_compare(args) -> int:
 
 
 def _cmd_design(args) -> int:
-    from .absorber import design_rows
+    from .absorber_tables import design_rows
     from .plots import schemes_at_speed
     from .vehicle_file import describe_carbody_model, speed_m_s
 
@@ -237,7 +237,7 @@ def _mount_from_row(kind: str, row: dict):
 
 
 def _cmd_ride(args) -> int:
-    from . import ride
+    from . import ride_cmd as ride
     from .vehicle_file import describe_carbody_model
 
     case = _load(args, args.vehicle)
@@ -354,7 +354,7 @@ OUT_POLICY = (
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from coupling.design import KINDS
+    from coupling.absorber.tuning import KINDS
 
     from .carbody_models import MODELS
     from .schema import TRACKS

@@ -14,9 +14,9 @@ from pathlib import Path
 import numpy as np
 
 from coupling import assemble, frequency_response
-from coupling import design as D
-from coupling.ride_sweep import ride_sweep
-from coupling.track import track_spectrum
+from coupling.absorber import tuning as D
+from coupling.ride.sweep import ride_sweep
+from coupling.ride.track import track_spectrum
 from reduction.identify import mac
 from reduction.io import atomic_write
 

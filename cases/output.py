@@ -42,6 +42,16 @@ def write_json(path, data) -> Path:
     return atomic_write(Path(path), lambda tmp: Path(tmp).write_text(text))
 
 
+def write_frf_csv(path, frf, names=None) -> Path:
+    """f [Hz] and |H| [(m/s²)/m] of the FRF outputs ``names`` (default all) as CSV."""
+    names = tuple(names or frf.names)
+    rows = [
+        {"f_hz": f"{f:.6g}", **{f"{n}_abs_m_s2_per_m": f"{frf.magnitude(n)[i]:.8g}" for n in names}}
+        for i, f in enumerate(frf.f_hz)
+    ]
+    return write_csv(path, rows)
+
+
 def write_text(path, text: str) -> Path:
     return atomic_write(Path(path), lambda tmp: Path(tmp).write_text(text))
 

@@ -18,17 +18,18 @@ from coupling import (
     Rigid,
     assemble,
     damped_modes,
-    dva,
     filter_frequencies,
     frequency_response,
 )
-from coupling import design as D
-from coupling.ride_sweep import ride_sweep
-from coupling.track import track_spectrum
+from coupling.absorber import theory as dva
+from coupling.absorber import tuning as D
+from coupling.ride.sweep import ride_sweep
+from coupling.ride.track import track_spectrum
 from reduction.io import atomic_write
 
-from . import absorber, model_study, plots, report
-from .output import write_json, write_text
+from . import absorber_tables as absorber
+from . import model_study, plots, report
+from .output import write_frf_csv, write_json, write_text
 from .vehicle_file import VehicleCase, describe_carbody_model, load_vehicle, speed_m_s
 
 DEFAULT_CASE = "paper_set_a"
@@ -288,7 +289,7 @@ def reproduce(
     }
     for fname, draw in figures.items():
         atomic_write(out / fname, draw)
-    frfs[default.name].write_csv(out / "frf_300kmh.csv", ["carbody_centre", eq_name])
+    write_frf_csv(out / "frf_300kmh.csv", frfs[default.name], ["carbody_centre", eq_name])
     write_json(out / "summary.json", summary)
     write_text(out / "report.md", report.paper_report(summary, cases))
     steps.update()

@@ -118,7 +118,7 @@ def fixed_point_curves(mu, gamma, alpha, path, title):
     """|X/X_st| for several ζ with the fixed points P, Q, R marked (Figs 7–8)."""
     import numpy as np
 
-    from coupling import dva
+    from coupling.absorber import theory as dva
 
     lam = _lam()
     fig, ax = plt.subplots(figsize=(6.5, 4.2))
@@ -137,7 +137,7 @@ def design_curves(mu, designs, path, title):
     """|X/X_st| of several dimensionless designs {label: Design} (Figs 9–10)."""
     import numpy as np
 
-    from coupling import dva
+    from coupling.absorber import theory as dva
 
     lam = _lam()
     fig, ax = plt.subplots(figsize=(6.5, 4.2))

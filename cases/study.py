@@ -95,7 +95,7 @@ def case_id(params: dict, fingerprint: str = "") -> str:
 
 
 def _mount_schemes(case) -> list[str]:
-    from coupling import design as D
+    from coupling.absorber import tuning as D
 
     return ["original", *D.KINDS, *(f"{k}_refined" for k in D.KINDS), *case.alternatives]
 
@@ -238,7 +238,7 @@ def _fe_modes(case, n_elements: int, n_modes: int, cache_dir):
 
 
 def _vehicle_for(study: Study, params: dict, cache_dir):
-    from coupling import design as D
+    from coupling.absorber import tuning as D
 
     case = _vehicle_case(study.vehicle, study.fingerprint, study.carbody_model, study.modes_file)
     s = {**study.settings, **params}
@@ -291,10 +291,10 @@ def run_case(study: Study, params: dict, cache_dir) -> dict:
 
 def _compute(study: Study, params: dict, cache_dir) -> dict:
     from coupling import assemble, damped_modes, frequency_response
-    from coupling.ride import psd_response, rms, sperling_filter, sperling_line_sum
-    from coupling.ride_sweep import check_duration, ride_record, synthetic_profile
-    from coupling.timedomain import TimeSolver
-    from coupling.track import track_spectrum
+    from coupling.ride.indices import psd_response, rms, sperling_filter, sperling_line_sum
+    from coupling.ride.sweep import check_duration, ride_record, synthetic_profile
+    from coupling.ride.timedomain import TimeSolver
+    from coupling.ride.track import track_spectrum
 
     s = {**study.settings, **params}
     v = _vehicle_for(study, params, cache_dir)

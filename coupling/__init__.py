@@ -4,13 +4,19 @@ Only a :class:`reduction.ModalBasis` comes in from the carbody side; nothing her
 :mod:`fem` or scikit-fem.
 """
 
-from .assembly import VehicleModel, assemble
-from .eigen import DampedModes, damped_modes
-from .filtering import filter_frequencies
-from .frf import Extremum, FrequencyResponse, displacement_response, frequency_response, wheelset_response
-from .mounts import KelvinVoigt, Mount, Rigid, ThreeElement
-from .statespace import StateSpace
-from .vehicle import Bogie, Carbody, Equipment, Suspension, Vehicle
+from .model.assembly import VehicleModel, assemble
+from .model.eigen import DampedModes, damped_modes
+from .model.filtering import filter_frequencies
+from .model.frf import (
+    Extremum,
+    FrequencyResponse,
+    displacement_response,
+    frequency_response,
+    wheelset_response,
+)
+from .model.mounts import KelvinVoigt, Mount, Rigid, ThreeElement
+from .model.statespace import StateSpace
+from .model.vehicle import Bogie, Carbody, Equipment, Suspension, Vehicle
 
 __all__ = [
     "Bogie",

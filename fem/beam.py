@@ -19,6 +19,8 @@ import scipy.sparse as sp
 from skfem import Basis, BilinearForm, ElementLineHermite, MeshLine, asm
 from skfem.helpers import dd, ddot
 
+from .checks import positive
+
 #: The most elements a beam model accepts. The condition number of K grows as n⁴: beyond ~400
 #: elements round-off exceeds the discretisation error in the first bending frequency (measured
 #: on the paper's carbody: 2e-8 at 64 elements, 1.8e-8 at 400, 1.4e-6 at 1000, 1.9e-4 at 4000).
@@ -44,13 +46,6 @@ def check_elements(n_elements) -> int:
     return int(n_elements)
 
 
-def _check_positive(name: str, value: float, unit: str) -> float:
-    value = float(value)
-    if not np.isfinite(value) or value <= 0.0:
-        raise ValueError(f"{name} must be a positive finite number of {unit}, got {value!r}")
-    return value
-
-
 @dataclass(frozen=True)
 class BeamSegment:
     """A stretch of the beam with constant properties.
@@ -71,8 +66,8 @@ class BeamSegment:
     mass_per_length: float
 
     def __post_init__(self):
-        _check_positive("bending_stiffness", self.bending_stiffness, "N m²")
-        _check_positive("mass_per_length", self.mass_per_length, "kg/m")
+        positive("bending_stiffness", self.bending_stiffness, "N m²")
+        positive("mass_per_length", self.mass_per_length, "kg/m")
         if not (np.isfinite(self.x_start) and np.isfinite(self.x_end)) or not (self.x_start < self.x_end):
             raise ValueError(
                 f"segment x_start must be below x_end (m), got x_start={self.x_start!r}, x_end={self.x_end!r}"
@@ -87,7 +82,7 @@ class LumpedMass:
     mass: float
 
     def __post_init__(self):
-        _check_positive("lumped mass", self.mass, "kg")
+        positive("lumped mass", self.mass, "kg")
 
 
 @dataclass(frozen=True)
@@ -115,7 +110,7 @@ class Beam:
     lumped_masses: tuple[LumpedMass, ...] = field(default_factory=tuple)
 
     def __post_init__(self):
-        _check_positive("length", self.length, "m")
+        positive("length", self.length, "m")
         if not self.segments:
             raise ValueError("a Beam needs at least one segment")
         segs = sorted(self.segments, key=lambda s: s.x_start)
@@ -138,7 +133,7 @@ class Beam:
     @classmethod
     def uniform(cls, length, bending_stiffness, mass_per_length, lumped_masses=()):
         """A beam with constant EI [N m²] and ρA [kg/m] over its length [m]."""
-        _check_positive("length", length, "m")
+        positive("length", length, "m")
         return cls(
             length=float(length),
             segments=(BeamSegment(0.0, float(length), bending_stiffness, mass_per_length),),

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .beam import _check_positive
+from .checks import positive
 
 
 @dataclass(frozen=True)
@@ -28,7 +28,7 @@ class Section:
         v = np.asarray(self.vertices, dtype=float)
         if v.ndim != 2 or v.shape[1] != 2 or v.shape[0] < 3:
             raise ValueError("section vertices must be at least 3 (y, z) pairs [m]")
-        _check_positive("wall thickness", self.thickness, "m")
+        positive("wall thickness", self.thickness, "m")
         edges = np.linalg.norm(np.roll(v, -1, axis=0) - v, axis=1)
         if np.any(edges <= 0):
             raise ValueError("section vertices must be distinct")
@@ -89,8 +89,8 @@ class Section:
 def box_section(width, height, thickness) -> Section:
     """Rectangular tube of mid-line ``width`` and ``height`` [m] and wall ``thickness`` [m]:
     floor, right side wall, roof, left side wall."""
-    _check_positive("section width", width, "m")
-    _check_positive("section height", height, "m")
+    positive("section width", width, "m")
+    positive("section height", height, "m")
     w = width / 2
     return Section(((-w, 0.0), (w, 0.0), (w, height), (-w, height)), thickness, "box")
 
@@ -104,7 +104,7 @@ def car_section(width, height, side_height, roof_width, thickness) -> Section:
         ("side_height", side_height),
         ("roof_width", roof_width),
     ):
-        _check_positive(f"section {name}", v, "m")
+        positive(f"section {name}", v, "m")
     if not (side_height < height and roof_width < width):
         raise ValueError("a car section needs side_height < height and roof_width < width")
     w, r = width / 2, roof_width / 2

@@ -31,7 +31,7 @@ import numpy as np
 import scipy.sparse as sp
 from skfem import Basis, BilinearForm, ElementQuad2, MeshQuad, asm
 
-from .beam import _check_positive
+from .checks import positive
 from .sections import Section
 
 KAPPA_S = 5 / 6
@@ -52,9 +52,9 @@ class Wall:
     density: float | None = None
 
     def __post_init__(self):
-        _check_positive("wall thickness", self.thickness, "m")
-        _check_positive("wall youngs_modulus", self.youngs_modulus, "Pa")
-        _check_positive("wall bending_factor", self.bending_factor, "-")
+        positive("wall thickness", self.thickness, "m")
+        positive("wall youngs_modulus", self.youngs_modulus, "Pa")
+        positive("wall bending_factor", self.bending_factor, "-")
         if not 0 <= self.poisson_ratio < 0.5:
             raise ValueError(f"wall poisson_ratio must lie in [0, 0.5), got {self.poisson_ratio!r}")
 
@@ -89,9 +89,9 @@ class ShellCarbody:
     lumped: tuple = field(default_factory=tuple)
 
     def __post_init__(self):
-        _check_positive("carbody length", self.length, "m")
+        positive("carbody length", self.length, "m")
         if self.mass is not None:
-            _check_positive("carbody mass", self.mass, "kg")
+            positive("carbody mass", self.mass, "kg")
         if self.mass is None and self.wall.density is None:
             raise ValueError("give the carbody mass or the wall density")
         if self.end_walls and len(self.section.vertices) != 4:
@@ -99,7 +99,7 @@ class ShellCarbody:
         for x, m in self.lumped:
             if not 0 <= x <= self.length:
                 raise ValueError(f"lumped mass at x = {x} m lies outside the carbody [0, {self.length}] m")
-            _check_positive("lumped mass", m, "kg")
+            positive("lumped mass", m, "kg")
 
     def wall_area(self) -> float:
         a = self.section.perimeter * self.length
@@ -348,7 +348,7 @@ def estimated_dofs(carbody: ShellCarbody, mesh_size: float) -> int:
     mesh_size : float
         Element size [m].
     """
-    h = _check_positive("mesh_size", mesh_size, "m")
+    h = positive("mesh_size", mesh_size, "m")
     nx = _divisions(carbody.length, h)
     widths = [float(np.linalg.norm(b - a)) for a, b in carbody.section.edges]
     # Q9 panels: (2 nx + 1)(2 ns + 1) nodes each; shared edge nodes counted once
@@ -361,7 +361,7 @@ def assemble_shell(carbody: ShellCarbody, mesh_size: float) -> ShellModel:
 
     A mesh whose DOF count (estimated first) exceeds :data:`MAX_SHELL_DOFS` is refused.
     """
-    h = _check_positive("mesh_size", mesh_size, "m")
+    h = positive("mesh_size", mesh_size, "m")
     n_est = estimated_dofs(carbody, h)
     if n_est > MAX_SHELL_DOFS:
         raise ValueError(
@@ -441,7 +441,7 @@ def assemble_shell_mesh(mesh, wall: Wall, *, mass=None) -> ShellModel:
     K, M, nodes = _assemble_panels(panels, wall, 1.0, length)
     area = sum(float(np.sum(p["full"].dx)) for p in panels)
     if mass is not None:
-        rho = _check_positive("mass", mass, "kg") / (wall.thickness * area)
+        rho = positive("mass", mass, "kg") / (wall.thickness * area)
     elif wall.density is not None:
         rho = wall.density
     else:
@@ -489,8 +489,8 @@ def assemble_plate(a, b, mesh_size, wall: Wall, density: float):
     """A flat rectangular plate [0, a] × [0, b] [m] in the x–y plane with the shell element and
     elements of about ``mesh_size`` [m], ``wall`` properties and ``density`` [kg/m³], for
     verification. Returns (K, M, nodes, boundary nodes) on 6 DOFs per node."""
-    _check_positive("plate a", a, "m")
-    _check_positive("plate b", b, "m")
+    positive("plate a", a, "m")
+    positive("plate b", b, "m")
     mesh = MeshQuad.init_tensor(
         np.linspace(0, a, _divisions(a, mesh_size) + 1), np.linspace(0, b, _divisions(b, mesh_size) + 1)
     )

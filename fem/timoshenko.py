@@ -21,7 +21,8 @@ import scipy.sparse as sp
 from skfem import Basis, BilinearForm, ElementLineP2, MeshLine, asm
 from skfem.helpers import d
 
-from .beam import Beam, BeamSegment, _check_positive, _mesh_nodes, check_elements, element_coordinates
+from .beam import Beam, BeamSegment, _mesh_nodes, check_elements, element_coordinates
+from .checks import positive
 
 
 @dataclass(frozen=True)
@@ -41,7 +42,7 @@ class TimoshenkoSegment(BeamSegment):
 
     def __post_init__(self):
         super().__post_init__()
-        _check_positive("shear_stiffness", self.shear_stiffness, "N")
+        positive("shear_stiffness", self.shear_stiffness, "N")
         if not np.isfinite(self.rotary_inertia) or self.rotary_inertia < 0:
             raise ValueError(
                 f"rotary_inertia must be a non-negative number of kg m, got {self.rotary_inertia!r}"
@@ -54,7 +55,7 @@ def timoshenko_uniform(
     """A uniform Timoshenko :class:`~fem.beam.Beam` of ``length`` [m]: ``bending_stiffness`` EI
     [N m²], ``shear_stiffness`` κGA [N], ``mass_per_length`` ρA [kg/m], ``rotary_inertia`` ρI
     [kg m] and optional ``lumped_masses``."""
-    _check_positive("length", length, "m")
+    positive("length", length, "m")
     seg = TimoshenkoSegment(
         0.0, float(length), bending_stiffness, mass_per_length, shear_stiffness, rotary_inertia
     )

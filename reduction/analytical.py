@@ -41,8 +41,16 @@ def free_free_roots(n: int) -> np.ndarray:
     return np.array(roots)
 
 
-def _shape_and_slope(beta_l: float, s: np.ndarray):
-    """Y and dY/d(x/L) at s = x/L for one root, in a form that does not overflow."""
+def shape_and_slope(beta_l: float, s: np.ndarray):
+    """Y and dY/d(x/L) at s = x/L for one root, in a form that does not overflow.
+
+    Parameters
+    ----------
+    beta_l : float
+        A free–free root βL.
+    s : ndarray
+        Positions x/L in [0, 1].
+    """
     b = beta_l
     u = b * s
     em = np.exp(-b)
@@ -109,8 +117,8 @@ def euler_bernoulli_modes(
     dY = np.empty_like(Y)
     centre, lead = np.empty(roots.size), np.empty(roots.size)
     for k, b in enumerate(roots):
-        Y[:, k], dY[:, k] = _shape_and_slope(b, s)
-        centre[k], lead[k] = _shape_and_slope(b, np.array([0.5, 1.0]))[0]
+        Y[:, k], dY[:, k] = shape_and_slope(b, s)
+        centre[k], lead[k] = shape_and_slope(b, np.array([0.5, 1.0]))[0]
     # odd n (1, 3, ...) symmetric about the centre, even n antisymmetric
     sym = np.where(np.arange(roots.size) % 2 == 0, 1.0, -1.0)
     scale = sign_rule(centre, lead, sym) / np.sqrt(mass_per_length * L)

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .analytical import _shape_and_slope, free_free_roots
+from .analytical import free_free_roots, shape_and_slope
 
 BEAM_MIN, KE_MIN, MAC_MIN, TORSION_MIN = 0.8, 0.6, 0.9, 0.5
 
@@ -41,7 +41,7 @@ def beam_bending_shapes(x, length, n=3) -> np.ndarray:
     """Free–free Euler–Bernoulli bending shapes Y_1..Y_n at positions ``x`` [m] in [0, ``length``],
     shape (len(x), n)."""
     s = np.clip(np.asarray(x, dtype=float) / length, 0, 1)
-    return np.column_stack([_shape_and_slope(b, s)[0] for b in free_free_roots(n)])
+    return np.column_stack([shape_and_slope(b, s)[0] for b in free_free_roots(n)])
 
 
 @dataclass(frozen=True)

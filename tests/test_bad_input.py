@@ -438,7 +438,7 @@ def test_a_shell_beyond_the_memory_budget_is_refused_before_assembly(monkeypatch
 
 def test_time_records_beyond_the_memory_budget_are_refused(monkeypatch):
     from coupling import assemble
-    from coupling.timedomain import TimeSolver
+    from coupling.ride.timedomain import TimeSolver
 
     solver = TimeSolver(assemble(load_vehicle("paper_set_a").vehicle), 1e-3)
     monkeypatch.setenv("CARBODY_MEMORY_GB", "0.0001")
@@ -466,8 +466,8 @@ def test_api_refuses_arrays_it_cannot_use(call, pattern):
 
 
 def test_a_speed_whose_input_misses_the_ride_band_is_warned():
-    from coupling.ride_sweep import warn_uncovered_band
-    from coupling.track import track_spectrum
+    from coupling.ride.sweep import warn_uncovered_band
+    from coupling.ride.track import track_spectrum
 
     spectrum = track_spectrum("fra5")  # shortest wavelength 1.524 m
     with pytest.warns(UserWarning, match=r"at 80 km/h .* excites only up to 14.6 Hz"):
@@ -482,10 +482,10 @@ def test_a_speed_whose_input_misses_the_ride_band_is_warned():
 @pytest.mark.parametrize(
     ("call", "pattern"),
     [
-        (lambda: __import__("coupling.ride", fromlist=["rms"]).rms([]), r"signal must be a 1-D array"),
-        (lambda: __import__("coupling.ride", fromlist=["rms"]).rms([1.0, np.nan]), r"signal holds NaN"),
-        (lambda: __import__("coupling.ride", fromlist=["x"]).sperling_filter(np.ones(100), 1000.0, skip=200), r"skip must be"),
-        (lambda: __import__("coupling.ride", fromlist=["x"]).sperling_filter(np.ones(100), 0.0), r"fs .*Hz"),
+        (lambda: __import__("coupling.ride.indices", fromlist=["rms"]).rms([]), r"signal must be a 1-D array"),
+        (lambda: __import__("coupling.ride.indices", fromlist=["rms"]).rms([1.0, np.nan]), r"signal holds NaN"),
+        (lambda: __import__("coupling.ride.indices", fromlist=["x"]).sperling_filter(np.ones(100), 1000.0, skip=200), r"skip must be"),
+        (lambda: __import__("coupling.ride.indices", fromlist=["x"]).sperling_filter(np.ones(100), 0.0), r"fs .*Hz"),
     ],
 )
 def test_ride_indices_refuse_signals_they_cannot_use(call, pattern):
@@ -494,7 +494,7 @@ def test_ride_indices_refuse_signals_they_cannot_use(call, pattern):
 
 
 def test_wheelset_inputs_refuse_unsorted_or_non_finite_times():
-    from coupling.track import synthesize_ifft, track_spectrum, wheelset_inputs
+    from coupling.ride.track import synthesize_ifft, track_spectrum, wheelset_inputs
 
     prof = synthesize_ifft(track_spectrum("fra5"), 1000.0, 0.25, seed=1)
     xi = [10.0, 7.5, -7.5, -10.0]

@@ -235,7 +235,7 @@ def test_ride_command_errors(tmp_path, capsys, extra, message):
 
 
 def test_ride_command_with_a_measured_profile(tmp_path, capsys):
-    from coupling.track import synthesize_ifft, track_spectrum
+    from coupling.ride.track import synthesize_ifft, track_spectrum
 
     prof = synthesize_ifft(track_spectrum("fra5"), 3000.0, 0.25, seed=2)
     p = tmp_path / "measured.csv"

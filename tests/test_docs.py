@@ -12,8 +12,8 @@ PACKAGES = ("fem", "reduction", "coupling")
 def _public_functions():
     for pkg in PACKAGES:
         mod = importlib.import_module(pkg)
-        for info in pkgutil.iter_modules(mod.__path__):
-            m = importlib.import_module(f"{pkg}.{info.name}")
+        for info in pkgutil.walk_packages(mod.__path__, prefix=f"{pkg}."):
+            m = importlib.import_module(info.name)
             for name, obj in vars(m).items():
                 if not name.startswith("_") and inspect.isfunction(obj) and obj.__module__ == m.__name__:
                     yield f"{m.__name__}.{name}", obj

@@ -5,8 +5,9 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from coupling import KelvinVoigt, Suspension, ThreeElement, assemble, dva, frequency_response
-from coupling import design as D
+from coupling import KelvinVoigt, Suspension, ThreeElement, assemble, frequency_response
+from coupling.absorber import theory as dva
+from coupling.absorber import tuning as D
 
 MUS = (0.01, 0.02, 0.05, 0.1, 0.2, 0.3)
 

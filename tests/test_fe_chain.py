@@ -8,7 +8,7 @@ import pytest
 
 from cases.vehicle_file import load_vehicle
 from coupling import assemble, damped_modes, frequency_response
-from coupling import design as D
+from coupling.absorber import tuning as D
 from reduction import free_free_roots
 
 VEHICLE = (resources.files("cases") / "vehicles" / "paper_set_a.toml").read_text()

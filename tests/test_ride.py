@@ -5,8 +5,8 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from coupling import assemble
-from coupling import design as D
-from coupling.ride import (
+from coupling.absorber import tuning as D
+from coupling.ride.indices import (
     en12299_nmv,
     iso_weighting,
     psd_response,
@@ -16,9 +16,9 @@ from coupling.ride import (
     sperling_tone,
     sperling_weighting,
 )
-from coupling.ride_sweep import ride_sweep
-from coupling.timedomain import TimeSolver, simulate
-from coupling.track import synthesize_ifft, track_spectrum
+from coupling.ride.sweep import ride_sweep
+from coupling.ride.timedomain import TimeSolver, simulate
+from coupling.ride.track import synthesize_ifft, track_spectrum
 
 FS = 1000.0
 
@@ -140,7 +140,7 @@ def test_first_order_hold_is_exact_for_a_ramp(vehicle_300):
 def test_time_domain_frequency_response_equals_frf(vehicle_300):
     """A single harmonic track wave: the steady-state amplitude equals |FRF| (cross-method)."""
     from coupling import frequency_response
-    from coupling.track import Profile
+    from coupling.ride.track import Profile
 
     model, V = vehicle_300
     f0 = 9.0

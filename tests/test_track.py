@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy.signal import welch
 
-from coupling.track import (
+from coupling.ride.track import (
     load_profile_csv,
     synthesize_cosines,
     synthesize_ifft,

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .checks import positive
+from ..checks import positive
 
 
 def filter_frequencies(speed_m_s, bogie_half_distance, half_wheelbase, n_carbody=5, n_bogie=2):

@@ -13,9 +13,9 @@ from dataclasses import dataclass, field
 import numpy as np
 from tqdm import tqdm
 
-from .assembly import assemble
-from .checks import positive
-from .ride import psd_response, rms, sperling_filter, sperling_line_sum
+from ..checks import positive
+from ..model.assembly import assemble
+from .indices import psd_response, rms, sperling_filter, sperling_line_sum
 from .timedomain import TimeSolver, check_record_size, settle_time
 from .track import Profile, TrackSpectrum, synthesize_ifft, wheelset_inputs
 
@@ -153,14 +153,14 @@ def synthetic_profile(
 def ride_record(solver: TimeSolver, profile: Profile, speed_m_s: float, duration: float):
     """Time response over a lead-in and a ``duration`` [s] record on ``profile``.
 
-    The lead-in lets the start-up transient decay (:func:`coupling.timedomain.settle_time`,
+    The lead-in lets the start-up transient decay (:func:`coupling.ride.timedomain.settle_time`,
     bounded); the record has ``floor(duration / dt)`` samples after it.
 
     Parameters
     ----------
     solver : TimeSolver
         Built once for the vehicle model and time step.
-    profile : coupling.track.Profile
+    profile : coupling.ride.track.Profile
         Track elevation; a non-periodic profile must be long enough for the whole run.
     speed_m_s : float
         Speed [m/s].
@@ -208,7 +208,7 @@ def ride_sweep(
         Same vehicle with different mounts, typically.
     spectrum : TrackSpectrum or None
         Spectrum to synthesise the profile from (and for the PSD method).
-    profile : coupling.track.Profile, optional
+    profile : coupling.ride.track.Profile, optional
         A given (e.g. measured) profile instead of a synthetic one, used at every speed; the PSD
         method then has no spectrum and its quantities are NaN.
     speeds_m_s : sequence of float

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .checks import positive, signal
+from ..checks import positive, signal
 
 CM2 = 1e-4  # m² per cm²
 

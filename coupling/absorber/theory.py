@@ -37,7 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq, minimize
 
-from .checks import positive
+from ..checks import positive
 
 
 def _mu(mu):

@@ -6,9 +6,9 @@ from pathlib import Path
 
 import numpy as np
 
-from coupling import design as D
-from coupling.ride_sweep import RideSweep, ride_sweep
-from coupling.track import track_spectrum
+from coupling.absorber import tuning as D
+from coupling.ride.sweep import RideSweep, ride_sweep
+from coupling.ride.track import track_spectrum
 from reduction.io import atomic_write
 
 from . import plots
@@ -58,7 +58,7 @@ def run(
 ) -> RideSweep:
     """The ride sweep of a case (speeds in km/h); ``profile_csv`` replaces the synthetic track
     by a measured profile (distance [m], elevation [m])."""
-    from coupling.track import load_profile_csv
+    from coupling.ride.track import load_profile_csv
 
     profile = None if profile_csv is None else load_profile_csv(profile_csv)
     return ride_sweep(

@@ -1,7 +1,7 @@
 """Time-domain response of the vehicle model: exact discretisation with a first-order hold.
 
 The state equation ṡ = A s + B₀ u + B₁ u̇ (Maxwell nodes included, see
-:mod:`coupling.statespace`) is integrated exactly for wheelset inputs u that are linear between
+:mod:`coupling.model.statespace`) is integrated exactly for wheelset inputs u that are linear between
 samples (first-order hold, FOH; u̇ is then constant on each step)::
 
     s_{k+1} = Φ s_k + Γ_a u_k + Γ_b u_{k+1},   Φ = e^{A Δt}
@@ -23,9 +23,9 @@ from scipy.signal import lfilter
 
 from reduction.budget import check_fits
 
-from .assembly import VehicleModel
-from .checks import positive
-from .frf import output_rows
+from ..checks import positive
+from ..model.assembly import VehicleModel
+from ..model.frf import output_rows
 
 
 @dataclass(frozen=True)
@@ -222,7 +222,7 @@ def simulate(
     Parameters
     ----------
     model : VehicleModel
-    profile : coupling.track.Profile
+    profile : coupling.ride.track.Profile
     speed_m_s : float
         v [m/s].
     duration : float

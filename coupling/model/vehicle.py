@@ -14,7 +14,7 @@ import numpy as np
 
 from reduction.basis import ModalBasis
 
-from .checks import positive
+from ..checks import positive
 from .mounts import Mount, Rigid
 
 

@@ -7,21 +7,19 @@ profile, either in phase (``speed_m_s=None``) or time-lagged at speed V, wheelse
 Two methods, equal to round-off:
 
 * ``"modal"`` (default): the state matrix is eigen-decomposed once
-  (:class:`~coupling.statespace.StateSpace`) and every frequency is a broadcast over the poles;
+  (:class:`~coupling.model.statespace.StateSpace`) and every frequency is a broadcast over the poles;
 * ``"direct"``: a batched solve of the dynamic stiffness D(ω) = K − ω²M + iωC for all
   frequencies at once.
 """
 
 from __future__ import annotations
 
-import csv
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
+from ..checks import positive
 from .assembly import VehicleModel
-from .checks import positive
 
 
 @dataclass(frozen=True)
@@ -121,22 +119,6 @@ class FrequencyResponse:
         if best is None or mag[k] > best.value:
             return Extremum(float(f[k]), float(mag[k]))
         return best
-
-    def write_csv(self, path, names=None) -> None:
-        """Write f [Hz] and |H| [(m/s²)/m] of the outputs as CSV (no partial file on error)."""
-        from reduction.io import atomic_write
-
-        names = tuple(names or self.names)
-        mags = [self.magnitude(n) for n in names]
-
-        def write(tmp):
-            with open(tmp, "w", newline="") as fh:
-                w = csv.writer(fh)
-                w.writerow(["f_hz"] + [f"{n}_abs_m_s2_per_m" for n in names])
-                for i, f in enumerate(self.f_hz):
-                    w.writerow([f"{f:.6g}"] + [f"{m[i]:.8g}" for m in mags])
-
-        atomic_write(Path(path), write)
 
 
 def output_rows(model: VehicleModel, points, equipment) -> tuple[tuple[str, ...], np.ndarray]:
@@ -261,7 +243,7 @@ def frequency_response(
     Parameters
     ----------
     model : VehicleModel
-        From :func:`~coupling.assembly.assemble`.
+        From :func:`~coupling.model.assembly.assemble`.
     f_hz : array_like
         Frequencies [Hz], positive.
     points : dict of str to float, optional

@@ -27,9 +27,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .assembly import VehicleModel
-from .checks import positive, signal
-from .frf import displacement_response, output_rows
+from ..checks import positive, signal
+from ..model.assembly import VehicleModel
+from ..model.frf import displacement_response, output_rows
 
 # --- RMS / PSD method -------------------------------------------------------------------------
 
@@ -80,7 +80,7 @@ def psd_response(
 
     ``model`` is driven by ``spectrum`` at ``speed_m_s`` [m/s]; outputs are the carbody
     ``points`` {name: ξ [m]} and the ``equipment`` units (as in
-    :func:`coupling.frf.frequency_response`), over the wavelength band ``lam_band`` [m].
+    :func:`coupling.model.frf.frequency_response`), over the wavelength band ``lam_band`` [m].
 
     The frequency band is v/λ_max … v/λ_min of the wavelength band (default: the spectrum's
     validity band); ``f_hz`` overrides the grid (values outside the band get zero input).

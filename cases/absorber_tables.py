@@ -10,9 +10,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from coupling import KelvinVoigt, ThreeElement, assemble, dva, frequency_response
-from coupling import design as D
-from coupling.vehicle import Vehicle
+from coupling import KelvinVoigt, ThreeElement, assemble, frequency_response
+from coupling.absorber import theory as dva
+from coupling.absorber import tuning as D
+from coupling.model.vehicle import Vehicle
 
 HINF_MUS = (0.01, 0.02, 0.05, 0.1, 0.2, 0.3)
 PEAK_BAND_HZ = (4.0, 20.0)

@@ -1,7 +1,7 @@
 """Absorber design for a vehicle's equipment: single-mode designs turned into mounts, and
 full-vehicle tuning of the mount parameters against the carbody acceleration FRF.
 
-The single-mode theory is in :mod:`coupling.dva`; here the effective mass ratio comes from the
+The single-mode theory is in :mod:`coupling.absorber.theory`; here the effective mass ratio comes from the
 vehicle's own carbody mode at the mount position (shape scaled to the carbody mass), and the
 design formula (the paper's eq. 64) gives the totals k, c, k_b, divided by the unit's number of
 mounts for per-mount values.
@@ -15,12 +15,12 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import minimize
 
-from . import dva
-from .assembly import assemble
-from .checks import positive
-from .frf import input_vector, local_extrema, output_rows, wheelset_response
-from .mounts import KelvinVoigt, ThreeElement
-from .vehicle import Vehicle
+from ..checks import positive
+from ..model.assembly import assemble
+from ..model.frf import input_vector, local_extrema, output_rows, wheelset_response
+from ..model.mounts import KelvinVoigt, ThreeElement
+from ..model.vehicle import Vehicle
+from . import theory as dva
 
 KINDS = ("kelvin_voigt", "three_element")
 
