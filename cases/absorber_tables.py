@@ -15,8 +15,9 @@ from coupling.absorber import theory as dva
 from coupling.absorber import tuning as D
 from coupling.model.vehicle import Vehicle
 
+from .conventions import F_HZ, PEAK_BAND_HZ
+
 HINF_MUS = (0.01, 0.02, 0.05, 0.1, 0.2, 0.3)
-PEAK_BAND_HZ = (4.0, 20.0)
 #: Frequency band of the vehicle-level tuning, as multiples of the target-mode frequency.
 TUNING_BAND = np.array([0.7, 1.6])
 
@@ -186,7 +187,7 @@ def design_rows(vehicle: Vehicle, equipment: str, method: str, speed_m_s=None, r
     """
     if method not in ("closed-form", "hinf", "vehicle"):
         raise ValueError(f"--method must be closed-form, hinf or vehicle, got {method!r}")
-    f_hz = np.arange(0.1, 30.0, 0.005) if f_hz is None else f_hz
+    f_hz = F_HZ if f_hz is None else f_hz
     unit = vehicle.unit(equipment)
     mr = D.mass_ratio(vehicle, equipment)
     mounts = {"original": (unit.mount, None, "vehicle file")}

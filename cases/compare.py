@@ -11,8 +11,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
-
 from coupling import assemble, frequency_response
 from coupling.absorber import tuning as D
 from coupling.ride.sweep import ride_sweep
@@ -22,12 +20,11 @@ from reduction.io import atomic_write
 
 from . import plots
 from .carbody_models import ModesRequest, compute_modes, with_modes
+from .conventions import F_HZ, PEAK_BAND_HZ
 from .output import write_json, write_text
 from .vehicle_file import KMH, load_vehicle, station_points
 
 NAMES = {"eb": "euler_bernoulli", "timoshenko": "timoshenko", "shell": "shell"}
-F_HZ = np.arange(0.2, 30.0, 0.01)
-PEAK_BAND_HZ = (4.0, 20.0)
 RIDE_DURATION_S = 60.0
 
 

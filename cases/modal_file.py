@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from reduction import ModalBasis
+from reduction.basis import merge_stations
 
 AXES = {"x": 0, "y": 1, "z": 2}
 #: SI = file value / factor, as in UFF dataset 164
@@ -228,8 +229,7 @@ def _resampled(pos, values, points, length, f_hz, modal_mass, zeta, source) -> M
     from scipy.interpolate import CubicSpline
 
     spline = CubicSpline(pos, values, axis=0, bc_type="not-a-knot")
-    xi = np.union1d(pos, np.fromiter(points.values(), dtype=float))
-    xi = xi[np.concatenate([[True], np.diff(xi) > 1e-9 * length])]
+    xi = merge_stations(pos, points, length)
     n = len(f_hz)
     return ModalBasis(
         f_hz=f_hz,

@@ -29,18 +29,17 @@ from reduction.io import atomic_write
 
 from . import absorber_tables as absorber
 from . import model_study, plots, report
+from .conventions import F_HZ, PEAK_BAND_HZ
 from .output import write_frf_csv, write_json, write_text
 from .vehicle_file import VehicleCase, describe_carbody_model, load_vehicle, speed_m_s
 
 DEFAULT_CASE = "paper_set_a"
 OTHER_CASES = ("paper_set_b",)
 #: Frequency grid of the paper's FRF figures [Hz]: 0.005 Hz steps, peaks refined by a parabola.
-F_HZ = np.arange(0.1, 30.0 + 1e-9, 0.005)
 #: Ride sweep of Figs 16–17: the paper's track (US class 5) and speeds.
 RIDE = {"track": "fra5", "duration_s": 60.0, "seed": 1}
 RIDE_SPEEDS_KMH = np.arange(160.0, 361.0, 20.0)
 #: Band for the 300 km/h FRF peaks [Hz] (carbody bending and equipment resonance region).
-PEAK_BAND_HZ = (4.0, 20.0)
 
 
 @dataclass(frozen=True)
@@ -55,14 +54,14 @@ class Fig2:
         """The five FRF-peak frequencies the paper quotes for Fig. 2 [Hz]."""
         c = "carbody_centre"
         bare = self.bare.peaks(c)
-        elastic = sorted(self.elastic.peaks(c, (4.0, 20.0)), key=lambda e: -e.value)[:2]
+        elastic = sorted(self.elastic.peaks(c, PEAK_BAND_HZ), key=lambda e: -e.value)[:2]
         if len(elastic) < 2:
             raise ValueError("the elastic-equipment FRF shows fewer than two peaks in 4–20 Hz")
         lower, upper = sorted(e.f_hz for e in elastic)
         return {
             "bounce_hz": max((e for e in bare if e.f_hz < 3.0), key=lambda e: e.value).f_hz,
-            "bending_bare_hz": self.bare.peak(c, (4.0, 20.0)).f_hz,
-            "bending_rigid_hz": self.rigid.peak(c, (4.0, 20.0)).f_hz,
+            "bending_bare_hz": self.bare.peak(c, PEAK_BAND_HZ).f_hz,
+            "bending_rigid_hz": self.rigid.peak(c, PEAK_BAND_HZ).f_hz,
             "elastic_lower_hz": lower,
             "elastic_upper_hz": upper,
         }

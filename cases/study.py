@@ -41,8 +41,6 @@ import traceback
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-import numpy as np
-
 #: Version of what a case computes and writes; part of every case id, so that rows written by
 #: an earlier version are computed again instead of being resumed.
 RESULT_FORMAT = 2
@@ -296,6 +294,8 @@ def _compute(study: Study, params: dict, cache_dir) -> dict:
     from coupling.ride.timedomain import TimeSolver
     from coupling.ride.track import track_spectrum
 
+    from .conventions import F_HZ, PEAK_BAND_HZ
+
     s = {**study.settings, **params}
     v = _vehicle_for(study, params, cache_dir)
     model = assemble(v)
@@ -330,10 +330,10 @@ def _compute(study: Study, params: dict, cache_dir) -> dict:
             out[f"rms_psd_{name}"] = psd.rms(name)
     if "frf_peak" in study.collect:
         frf = frequency_response(
-            model, np.arange(4.0, 20.0, 0.01), points=points, equipment=equipment, speed_m_s=speed
+            model, F_HZ, points=points, equipment=equipment, speed_m_s=speed
         )
         for name in frf.names:
-            p = frf.peak(name, (4.0, 20.0))
+            p = frf.peak(name, PEAK_BAND_HZ)
             out[f"frf_peak_{name}"] = p.value
             out[f"frf_peak_hz_{name}"] = p.f_hz
     if "modal_frequencies" in study.collect:

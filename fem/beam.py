@@ -151,7 +151,10 @@ class Beam:
         dist = sum((s.x_end - s.x_start) * s.mass_per_length for s in self.segments)
         return dist + sum(lm.mass for lm in self.lumped_masses)
 
-    def _piecewise(self, attr: str, x: np.ndarray) -> np.ndarray:
+    def segment_values(self, attr: str, x) -> np.ndarray:
+        """The segments' ``attr`` (e.g. ``"bending_stiffness"``) at positions ``x`` [m],
+        right-continuous at segment ends."""
+        x = np.asarray(x, dtype=float)
         edges = self.breakpoints
         values = np.array([getattr(s, attr) for s in self.segments])
         idx = np.clip(np.searchsorted(edges, x, side="right") - 1, 0, len(values) - 1)
@@ -159,11 +162,11 @@ class Beam:
 
     def bending_stiffness_at(self, x):
         """EI [N m²] at positions ``x`` [m] (right-continuous at segment ends)."""
-        return self._piecewise("bending_stiffness", np.asarray(x, dtype=float))
+        return self.segment_values("bending_stiffness", x)
 
     def mass_per_length_at(self, x):
         """ρA [kg/m] at positions ``x`` [m] (right-continuous at segment ends)."""
-        return self._piecewise("mass_per_length", np.asarray(x, dtype=float))
+        return self.segment_values("mass_per_length", x)
 
 
 @dataclass(frozen=True)

@@ -124,13 +124,6 @@ def _mass(u, v, w):
     return w.rho * u * v
 
 
-def _segment_values(beam: Beam, attr: str, x: np.ndarray) -> np.ndarray:
-    edges = beam.breakpoints
-    vals = np.array([getattr(s, attr) for s in beam.segments], dtype=float)
-    idx = np.clip(np.searchsorted(edges, x, side="right") - 1, 0, len(vals) - 1)
-    return vals[idx]
-
-
 def assemble_timoshenko(beam: Beam, n_elements: int = 16) -> TimoshenkoModel:
     """Assemble K, M of a free–free Timoshenko beam (P2/P2, 2-point shear integration).
 
@@ -150,14 +143,14 @@ def assemble_timoshenko(beam: Beam, n_elements: int = 16) -> TimoshenkoModel:
     reduced = Basis(mesh, ElementLineP2(), intorder=2)  # 2-point rule for the shear term
     xf = np.asarray(full.global_coordinates())[0]
     xr = np.asarray(reduced.global_coordinates())[0]
-    kga = _segment_values(beam, "shear_stiffness", xr)
+    kga = beam.segment_values("shear_stiffness", xr)
     Kww = asm(_kww, reduced, kga=kga)
     Kwt = asm(_kwt, reduced, reduced, kga=kga)  # rows: w tests, columns: θ
     Ktt = asm(_ktt_shear, reduced, kga=kga) + asm(
-        _ktt_bend, full, ei=_segment_values(beam, "bending_stiffness", xf)
+        _ktt_bend, full, ei=beam.segment_values("bending_stiffness", xf)
     )
-    Mw = asm(_mass, full, rho=_segment_values(beam, "mass_per_length", xf))
-    Mt = asm(_mass, full, rho=_segment_values(beam, "rotary_inertia", xf))
+    Mw = asm(_mass, full, rho=beam.segment_values("mass_per_length", xf))
+    Mt = asm(_mass, full, rho=beam.segment_values("rotary_inertia", xf))
     K = sp.bmat([[Kww, Kwt], [Kwt.T, Ktt]]).tocsr()
     M = sp.block_diag([Mw, Mt]).tocsr()
     model = TimoshenkoModel(beam, mesh.p[0].copy(), K, M, full.element_dofs.copy())

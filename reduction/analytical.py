@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import brentq
 
-from .basis import ModalBasis
+from .basis import ModalBasis, merge_stations
 from .modes import sign_rule
 
 
@@ -110,8 +110,7 @@ def euler_bernoulli_modes(
     points = dict(points or {})
     roots = free_free_roots(n_modes)
     omega = roots**2 * np.sqrt(bending_stiffness / (mass_per_length * L**4))
-    xi = np.union1d(np.linspace(-L / 2, L / 2, int(n_stations)), list(points.values()))
-    xi = xi[np.concatenate([[True], np.diff(xi) > 1e-9 * L])]
+    xi = merge_stations(np.linspace(-L / 2, L / 2, int(n_stations)), points, L)
     s = np.clip(xi / L + 0.5, 0.0, 1.0)
     Y = np.empty((xi.size, roots.size))
     dY = np.empty_like(Y)

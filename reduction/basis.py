@@ -26,6 +26,23 @@ import numpy as np
 _MATCH_TOL = 1e-9  # relative to L: a query this close to a station uses the station's value
 
 
+def merge_stations(positions, points: dict, length: float) -> np.ndarray:
+    """Sorted station positions ξ [m]: ``positions`` and the named ``points``, with positions
+    closer than 1e-9 L merged (so that every named point is a station).
+
+    Parameters
+    ----------
+    positions : array_like
+        Positions ξ [m] where a model knows its shapes (nodes, probes).
+    points : dict of str to float
+        Named positions ξ [m].
+    length : float
+        Carbody length L [m].
+    """
+    xi = np.union1d(np.asarray(positions, dtype=float), np.fromiter(points.values(), dtype=float, count=len(points)))
+    return xi[np.concatenate([[True], np.diff(xi) > _MATCH_TOL * length])]
+
+
 @dataclass(frozen=True)
 class ModalBasis:
     """Carbody modes sampled along the carbody.

@@ -14,7 +14,7 @@ import scipy.linalg as la
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from .basis import ModalBasis
+from .basis import ModalBasis, merge_stations
 
 #: Below this many DOFs a dense symmetric solver is faster and more accurate than Lanczos.
 DENSE_LIMIT = 400
@@ -171,8 +171,7 @@ def beam_modal_basis(
     L = float(model.beam.length)
     points = dict(points or {})
     sol = solve_free_free(model.stiffness, model.mass, n_modes, expected_rigid=2)
-    xi = np.union1d(model.nodes - L / 2, np.array(list(points.values()), dtype=float))
-    xi = xi[np.concatenate([[True], np.diff(xi) > 1e-9 * L])]
+    xi = merge_stations(model.nodes - L / 2, points, L)
     x = np.clip(xi + L / 2, 0.0, L)
     W = model.interpolation(x) @ sol.vectors
     S = model.interpolation(x, derivative=1) @ sol.vectors

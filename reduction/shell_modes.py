@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .basis import ModalBasis
+from .basis import ModalBasis, merge_stations
 from .budget import check_fits
 from .identify import ModeIdentification, identify_modes
 from .modes import EigenSolution, solve_free_free
@@ -84,8 +84,7 @@ def shell_modal_basis(
     points = dict(points or {})
     floor = model.nodes[model.floor_nodes]
     line_x = np.unique(np.round(floor[np.abs(floor[:, 1]) < 1e-9, 0], 9))
-    xi = np.union1d(line_x - L / 2, np.array(list(points.values()), dtype=float))
-    xi = xi[np.concatenate([[True], np.diff(xi) > 1e-9 * L])]
+    xi = merge_stations(line_x - L / 2, points, L)
     W = model.floor_line(np.clip(xi + L / 2, 0, L)) @ modes.elastic_vectors[:, select]
     centre = model.floor_line([L / 2]) @ modes.elastic_vectors[:, select]
     lead = model.floor_line([L]) @ modes.elastic_vectors[:, select]

@@ -38,6 +38,7 @@ import numpy as np
 from scipy.optimize import brentq, minimize
 
 from ..checks import positive
+from ..model.frf import parabola_vertex
 
 
 def _mu(mu):
@@ -114,14 +115,6 @@ def fixed_points(mu, gamma, alpha=np.inf):
 _LAM = np.linspace(0.2, 3.0, 1401)  # resonances of a 2-DOF absorber system for μ_e <= 1
 
 
-def _parabola_max(x, y, k):
-    """Vertex of the parabola through (x, y) at k−1, k, k+1 (uniform x)."""
-    y0, y1, y2 = y[k - 1], y[k], y[k + 1]
-    den = y0 - 2 * y1 + y2
-    t = np.where(den != 0, 0.5 * (y0 - y2) / np.where(den != 0, den, 1), 0.0)
-    return x[k] + t * (x[k + 1] - x[k]), y1 - 0.25 * (y0 - y2) * t
-
-
 def resonance_peaks(mu, gamma, zeta, alpha=np.inf):
     """The local maxima of |X/X_st| over λ, ascending in λ (one or two (λ, height) pairs).
 
@@ -142,7 +135,7 @@ def resonance_peaks(mu, gamma, zeta, alpha=np.inf):
     out = []
     for row_l, row_h in zip(lam, hz, strict=True):
         k = int(np.clip(np.argmax(row_h), 1, row_h.size - 2))
-        x, y = _parabola_max(row_l, row_h, k)
+        x, y = parabola_vertex(row_l, row_h, k)
         out.append((float(x), float(y)))
     return out
 

@@ -17,7 +17,7 @@ from scipy.optimize import minimize
 
 from ..checks import positive
 from ..model.assembly import assemble
-from ..model.frf import input_vector, local_extrema, output_rows, wheelset_response
+from ..model.frf import PEAK_BAND_HZ, input_vector, local_extrema, output_rows, wheelset_response
 from ..model.mounts import KelvinVoigt, ThreeElement
 from ..model.vehicle import Vehicle
 from . import theory as dva
@@ -148,7 +148,7 @@ class PeakObjective:
     equipment: str
     points: dict = field(default_factory=lambda: {"carbody_centre": 0.0})
     speeds_m_s: tuple | None = None
-    band_hz: tuple = (4.0, 20.0)
+    band_hz: tuple = PEAK_BAND_HZ
     df_hz: float = 0.01
     quantity: str = "acceleration"
 

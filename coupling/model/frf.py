@@ -30,6 +30,28 @@ class Extremum:
     value: float
 
 
+#: The band [Hz] of the FRF peaks the reports compare: above the body modes' hump at 1–2 Hz,
+#: below the wheelset-filtered region, around the 8–12 Hz carbody bending (the paper's band).
+PEAK_BAND_HZ = (4.0, 20.0)
+
+
+def parabola_vertex(x, y, k):
+    """Vertex (x, y) of the parabola through samples k−1, k, k+1 of a locally uniform grid.
+
+    Parameters
+    ----------
+    x, y : ndarray
+        Grid and values (``y[k]`` a discrete extremum, so the vertex lies within half a step).
+    k : int
+        Index of the middle sample.
+    """
+    y0, y1, y2 = y[k - 1], y[k], y[k + 1]
+    den = y0 - 2 * y1 + y2
+    shift = float(np.clip(0.5 * (y0 - y2) / den, -0.5, 0.5)) if den != 0 else 0.0
+    dx = 0.5 * (x[k + 1] - x[k - 1])
+    return float(x[k] + shift * dx), float(y1 - 0.25 * (y0 - y2) * shift)
+
+
 def local_extrema(f, y, kind: str) -> list[Extremum]:
     """Interior local maxima (``kind='max'``) or minima of y(f), refined by a parabola.
 
@@ -52,13 +74,8 @@ def local_extrema(f, y, kind: str) -> list[Extremum]:
     i = np.flatnonzero((s[1:-1] > s[:-2]) & (s[1:-1] >= s[2:])) + 1
     out = []
     for k in i:
-        y0, y1, y2 = s[k - 1], s[k], s[k + 1]
-        den = y0 - 2 * y1 + y2
-        shift = 0.5 * (y0 - y2) / den if den != 0 else 0.0
-        shift = float(np.clip(shift, -0.5, 0.5))
-        df = 0.5 * (f[k + 1] - f[k - 1])
-        val = y1 - 0.25 * (y0 - y2) * shift
-        out.append(Extremum(float(f[k] + shift * df), float(val if kind == "max" else -val)))
+        fk, val = parabola_vertex(f, s, k)
+        out.append(Extremum(fk, val if kind == "max" else -val))
     return out
 
 
@@ -109,7 +126,7 @@ class FrequencyResponse:
         f, sel = self._band(band)
         return local_extrema(f, self.magnitude(name)[sel], "min")
 
-    def peak(self, name: str, band=(4.0, 20.0)) -> Extremum:
+    def peak(self, name: str, band=PEAK_BAND_HZ) -> Extremum:
         """The largest value of |H| in ``band`` [Hz] (a band edge if |H| is monotonic there)."""
         f, sel = self._band(band)
         mag = self.magnitude(name)[sel]

@@ -1,0 +1,13 @@
+"""Conventions the reports share: the frequency grid of the FRF tables and figures, and the
+band of their peaks (defined with the vehicle model, :data:`coupling.model.frf.PEAK_BAND_HZ`)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from coupling.model.frf import PEAK_BAND_HZ
+
+#: FRF grid [Hz]: 0.1–30 Hz in 5 mHz steps (peaks are then refined by a parabola to ~1e-6).
+F_HZ = np.arange(0.1, 30.0 + 1e-9, 0.005)
+
+__all__ = ["F_HZ", "PEAK_BAND_HZ"]
