@@ -9,7 +9,7 @@ import numpy as np
 from .basis import ModalBasis, merge_stations
 from .budget import check_fits
 from .identify import ModeIdentification, identify_modes
-from .modes import EigenSolution, solve_free_free
+from .modes import EigenSolution, sign_rule, solve_free_free
 from .solvers import pardiso_available
 
 
@@ -89,8 +89,7 @@ def shell_modal_basis(
     centre = model.floor_line([L / 2]) @ modes.elastic_vectors[:, select]
     lead = model.floor_line([L]) @ modes.elastic_vectors[:, select]
     sym = np.sum(W * W[::-1], axis=0) / np.sum(W**2, axis=0)  # stations are symmetric about ξ = 0
-    ref = np.where(sym > 0, centre[0], lead[0])
-    sign = np.where(ref < 0, -1.0, 1.0)
+    sign = sign_rule(centre[0], lead[0], sym)
     W = W * sign
     pairs = {}
     for name, y in (offsets or {}).items():

@@ -60,12 +60,7 @@ class VehicleModel:
 
     def carbody_row(self, xi) -> np.ndarray:
         """Rows mapping q to the carbody's vertical displacement at ``xi`` [m], (len(xi), n)."""
-        xi = np.atleast_1d(np.asarray(xi, dtype=float))
-        rows = np.zeros((xi.size, self.n_dofs))
-        rows[:, 0] = 1.0
-        rows[:, 1] = xi
-        rows[:, 2 : 2 + self.n_modes] = self.vehicle.carbody.modes.at(xi)
-        return rows
+        return carbody_rows(self.vehicle.carbody.modes, self.n_dofs, xi)
 
     def dof_index(self, label: str) -> int:
         return self.dofs.index(label)
@@ -85,6 +80,32 @@ class VehicleModel:
         from .statespace import StateSpace
 
         return StateSpace.from_model(self)
+
+
+def carbody_rows(modes, n_dofs: int, xi, stations=None) -> np.ndarray:
+    """Rows (len(xi), n_dofs) mapping the DOFs (bounce, pitch, modal coordinates first) to the
+    carbody's vertical displacement at ``xi`` [m]: z + ξθ + Σ φ_r q_r.
+
+    Parameters
+    ----------
+    modes : ModalBasis
+    n_dofs : int
+        DOFs of the vehicle model.
+    xi : array_like
+        Positions ξ [m].
+    stations : sequence of str, optional
+        Station names of the positions: a named station's own values are used (on a 3-D
+        carbody the mean of its left and right points), see :meth:`ModalBasis.station`.
+    """
+    xi = np.atleast_1d(np.asarray(xi, dtype=float))
+    rows = np.zeros((xi.size, n_dofs))
+    rows[:, 0] = 1.0
+    rows[:, 1] = xi
+    if stations is None:
+        rows[:, 2 : 2 + modes.n_modes] = modes.at(xi)
+    else:
+        rows[:, 2 : 2 + modes.n_modes] = [modes.station(s, x) for s, x in zip(stations, xi, strict=True)]
+    return rows
 
 
 def assemble(vehicle: Vehicle) -> VehicleModel:
@@ -113,11 +134,7 @@ def assemble(vehicle: Vehicle) -> VehicleModel:
     Kw, Cw = np.zeros((n, 4)), np.zeros((n, 4))
 
     def carbody_row(xi, station):
-        # the station's own values: on a 3-D carbody the mean of its left and right points
-        row = np.zeros(n)
-        row[0], row[1] = 1.0, xi
-        row[2 : 2 + nm] = modes.station(station, xi)
-        return row
+        return carbody_rows(modes, n, [xi], [station])[0]
 
     def element(d, k, c):
         K[:] += k * np.outer(d, d)
