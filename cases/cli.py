@@ -168,9 +168,7 @@ def _cmd_design(args) -> int:
         for output, fname in (("carbody_centre", "design_carbody.png"), (name, "design_equipment.png")):
             atomic_write(
                 out / fname,
-                lambda p, o=output: schemes_at_speed(
-                    frfs, o, p, args.speed or 0, f"{case.name}: mount designs, {where}"
-                ),
+                lambda p, o=output: schemes_at_speed(frfs, o, p, args.speed, f"{case.name}: mount designs"),
             )
     if args.write_vehicle:
         from .vehicle_file import write_vehicle_file

@@ -1,6 +1,6 @@
 """Reproduction of the seed paper: Figs 2, 4, 5, 7–14, 16, 17, Tables 2 and 3.
 
-``reproduce(out_dir)`` computes everything first, then writes the figures, ``frf_300kmh.csv``,
+``reproduce(out_dir)`` computes everything first, then writes the figures, ``frf_<speed>kmh.csv``,
 ``summary.json`` and ``report.md``; each file is written under a temporary name and renamed
 into place, so an interrupted run never leaves a half-written file.
 """
@@ -39,7 +39,7 @@ OTHER_CASES = ("paper_set_b",)
 #: Ride sweep of Figs 16–17: the paper's track (US class 5) and speeds.
 RIDE = {"track": "fra5", "duration_s": 60.0, "seed": 1}
 RIDE_SPEEDS_KMH = np.arange(160.0, 361.0, 20.0)
-#: Band for the 300 km/h FRF peaks [Hz] (carbody bending and equipment resonance region).
+#: The paper's keys (``frf_300kmh``, ``filter_300kmh_hz``) hold the values at the case's [paper] speed_kmh.
 
 
 @dataclass(frozen=True)
@@ -83,7 +83,7 @@ def frf_at_speed(case: VehicleCase, speed_kmh: float, f_hz=F_HZ) -> FrequencyRes
     return frequency_response(assemble(case.vehicle), f_hz, equipment=True, speed_m_s=speed_m_s(speed_kmh))
 
 
-def _peaks_300(frf: FrequencyResponse, equipment: str) -> dict:
+def _peaks_at_speed(frf: FrequencyResponse, equipment: str) -> dict:
     return absorber.frf_peaks(
         frf, {"carbody_centre": ("carbody_centre", PEAK_BAND_HZ), "equipment": (equipment, PEAK_BAND_HZ)}
     )
@@ -135,16 +135,11 @@ def reproduce(
     d_hinf = dva.three_element_hinf(mr.mu_e)
     d_dh = dva.den_hartog(mr.mu_e)
     d_kv = dva.kelvin_voigt_hinf(mr.mu_e)
-    schemes = {
-        "original mount": "original",
-        "optimal Kelvin–Voigt (closed form)": "kelvin_voigt",
-        "optimal three-element (closed form)": "three_element",
-    }
     frf_schemes = {
-        label: frequency_response(
+        key: frequency_response(
             assemble(v.with_mount(t3.schemes[key]["mount"], eq_name)), F_HZ, equipment=True, speed_m_s=V
         )
-        for label, key in schemes.items()
+        for key in ("original", "kelvin_voigt", "three_element")
     }
     steps.update()
 
@@ -169,7 +164,7 @@ def reproduce(
         "fig2": figs2[default.name].peak_frequencies(),
         "fig2_by_case": {n: f.peak_frequencies() for n, f in figs2.items()},
         "filter_300kmh_hz": {k: val.tolist() for k, val in filt.items()},
-        "frf_300kmh": {n: _peaks_300(frfs[n], cases[n].vehicle.equipment[0].name) for n in cases},
+        "frf_300kmh": {n: _peaks_at_speed(frfs[n], cases[n].vehicle.equipment[0].name) for n in cases},
         "frf_300kmh_minima_hz": [e.f_hz for e in frfs[default.name].minima("carbody_centre", (0.5, 30.0))],
         "modes": modes.to_rows(),
         "dva": {
@@ -230,7 +225,7 @@ def reproduce(
     figures = {
         "fig2.png": lambda p: plots.fig2(figs2[default.name], p, title=default.description),
         "fig4.png": lambda p: plots.fig4(t3.schemes["three_element"]["mount"], p),
-        "fig5.png": lambda p: plots.fig5(kb, p),
+        "fig5.png": lambda p: plots.fig5(kb, p, speed_kmh),
         "fig7.png": lambda p: plots.fixed_point_curves(
             mu,
             d_fp.gamma,
@@ -269,7 +264,7 @@ def reproduce(
         "fig13.png": lambda p: plots.schemes_at_speed(
             frf_schemes, eq_name, p, speed_kmh, "Fig. 13 — equipment"
         ),
-        "fig14.png": lambda p: plots.fig14(hinf, opt, mass, p),
+        "fig14.png": lambda p: plots.fig14(hinf, opt, mass, p, speed_kmh),
         "carbody_models.png": lambda p: plots.compare_frf(model_frfs, p, speed_kmh, default.name),
         "fig16.png": lambda p: plots.ride(
             sweep,
@@ -288,7 +283,7 @@ def reproduce(
     }
     for fname, draw in figures.items():
         atomic_write(out / fname, draw)
-    write_frf_csv(out / "frf_300kmh.csv", frfs[default.name], ["carbody_centre", eq_name])
+    write_frf_csv(out / f"frf_{speed_kmh:g}kmh.csv", frfs[default.name], ["carbody_centre", eq_name])
     write_json(out / "summary.json", summary)
     write_text(out / "report.md", report.paper_report(summary, cases))
     steps.update()

@@ -2,16 +2,8 @@
 
 from __future__ import annotations
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
-
-
-def _save(fig, path):
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+from .style import axis_label, column_label, output_label, plt, scheme_colour, scheme_label
+from .style import save as _save
 
 
 def fig2(fig2, path, title=""):
@@ -37,7 +29,7 @@ def frf_at_speed(frfs, output, path, speed_kmh, filters=None):
     fig, ax = plt.subplots(figsize=(7.5, 4.2))
     for case, frf in frfs.items():
         name = output[case] if isinstance(output, dict) else output
-        ax.semilogy(frf.f_hz, frf.magnitude(name), label=f"{case}: {name}")
+        ax.semilogy(frf.f_hz, frf.magnitude(name), label=f"{case}: {output_label(name)}")
     if filters is not None:
         for k, f in enumerate(filters["carbody_bounce"]):
             ax.axvline(f, color="0.6", lw=0.8, ls=":", label="bounce filter" if k == 0 else None)
@@ -93,7 +85,7 @@ def fig4(mount, path):
     _save(fig, path)
 
 
-def fig5(sweep, path):
+def fig5(sweep, path, speed_kmh):
     """Vehicle FRF peaks vs k_b/k (k, c fixed)."""
     fig, ax = plt.subplots(figsize=(6.5, 4.0))
     ax.semilogx(sweep["kb_over_k"], sweep["carbody"], label="carbody centre")
@@ -107,7 +99,8 @@ def fig5(sweep, path):
     ax.set_xlabel("k_b / k")
     ax.set_ylabel("FRF peak, 4–20 Hz [(m/s²)/m]")
     ax.set_title(
-        "Fig. 5 — effect of the series stiffness (300 km/h, k and c of the closed-form design)", fontsize=9
+        f"Fig. 5 — effect of the series stiffness ({speed_kmh:g} km/h, k and c of the closed-form design)",
+        fontsize=9,
     )
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=8)
@@ -170,8 +163,8 @@ def fig11(opt, path):
     _save(fig, path)
 
 
-def fig14(table, opt, sweep, path):
-    """Peak amplitude vs mass ratio: single-mode designs and the vehicle at 300 km/h."""
+def fig14(table, opt, sweep, path, speed_kmh):
+    """Peak amplitude vs mass ratio: single-mode designs and the vehicle at ``speed_kmh``."""
     fig, axs = plt.subplots(1, 2, figsize=(10, 3.8))
     mus = [r["mu_e"] for r in table]
     for key, label, st in (
@@ -188,7 +181,7 @@ def fig14(table, opt, sweep, path):
     axs[1].plot(sweep["mu"], sweep["three_element"], "o-", label="3E, closed form")
     axs[1].set_xlabel("μ = m_e / m_c")
     axs[1].set_ylabel("carbody-centre peak [(m/s²)/m]")
-    axs[1].set_title("vehicle, 300 km/h", fontsize=9)
+    axs[1].set_title(f"vehicle, {speed_kmh:g} km/h", fontsize=9)
     for ax in axs:
         ax.grid(alpha=0.3, which="both")
         ax.legend(fontsize=8)
@@ -197,17 +190,19 @@ def fig14(table, opt, sweep, path):
 
 
 def schemes_at_speed(frfs, output, path, speed_kmh, title, filters=None):
-    """One output's FRF for several mount schemes {label: FrequencyResponse} (Figs 12–13)."""
+    """One output's FRF for several mount schemes {scheme: FrequencyResponse} (Figs 12–13);
+    ``speed_kmh`` None for the in-phase input."""
     fig, ax = plt.subplots(figsize=(7.5, 4.2))
-    for label, frf in frfs.items():
-        ax.plot(frf.f_hz, frf.magnitude(output), label=label)
+    for scheme, frf in frfs.items():
+        ax.plot(frf.f_hz, frf.magnitude(output), label=scheme_label(scheme), color=scheme_colour(scheme, frfs))
     if filters is not None:
         for k, f in enumerate(filters["carbody_bounce"]):
             ax.axvline(f, color="0.6", lw=0.8, ls=":", label="bounce filter frequencies" if k == 0 else None)
     ax.set_xlim(0, 25)
     ax.set_xlabel("frequency [Hz]")
-    ax.set_ylabel(f"{output} acceleration [(m/s²)/m]")
-    ax.set_title(f"{title}, time-lagged input at {speed_kmh:g} km/h", fontsize=10)
+    ax.set_ylabel(f"{output_label(output)} acceleration per track input [(m/s²)/m]")
+    where = "in-phase input" if speed_kmh is None else f"time-lagged input at {speed_kmh:g} km/h"
+    ax.set_title(f"{title}, {where}", fontsize=10)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     _save(fig, path)
@@ -217,13 +212,16 @@ def ride(sweep, quantity, path, outputs=None, title=None):
     """A ride quantity vs speed: one panel per output, one line per scheme."""
     outputs = list(outputs or sweep.outputs)
     fig, axs = plt.subplots(1, len(outputs), figsize=(3.2 * len(outputs) + 1, 3.8), squeeze=False)
-    label = {"rms": "RMS acceleration [m/s²]", "sperling": "Sperling Wz (filter form)"}.get(
+    label = {"rms": "RMS acceleration [m/s²]", "sperling": "Sperling Wz (filter form) [-]"}.get(
         quantity, quantity
     )
     for ax, out in zip(axs[0], outputs, strict=True):
         for s in sweep.schemes:
-            ax.plot(sweep.speeds_kmh, sweep.get(s, quantity, out), "o-", ms=3, label=s)
-        ax.set_title(out, fontsize=9)
+            ax.plot(
+                sweep.speeds_kmh, sweep.get(s, quantity, out), "o-", ms=3,
+                label=scheme_label(s), color=scheme_colour(s, sweep.schemes),
+            )
+        ax.set_title(output_label(out), fontsize=9)
         ax.set_xlabel("speed [km/h]")
         ax.grid(alpha=0.3)
     axs[0][0].set_ylabel(label)
@@ -251,16 +249,16 @@ def study(rows, x_axis, column, path, spec):
     for key, by_x in list(groups.items())[:12]:
         xs = sorted(by_x)
         vals = [np.asarray(by_x[x], float) for x in xs]
-        label = ", ".join(f"{a}={k}" for a, k in zip(others, key, strict=True)) or column
+        label = ", ".join(f"{axis_label(a)}: {scheme_label(k) if a == 'mount' else k}" for a, k in zip(others, key, strict=True)) or column
         line = ax.plot(xs, [v.mean() for v in vals], "o-", ms=3, label=label)[0]
         if any(v.size > 1 for v in vals):
             ax.fill_between(
                 xs, [v.min() for v in vals], [v.max() for v in vals], color=line.get_color(), alpha=0.2
             )
-    ax.set_xlabel(x_axis)
-    ax.set_ylabel(column)
+    ax.set_xlabel(axis_label(x_axis))
+    ax.set_ylabel(column_label(column))
     ax.set_title(
-        f"study {spec.name}: {column}" + (" (band: min–max over seeds)" if "seed" in spec.axes else ""),
+        f"study {spec.name}: {column_label(column)}" + (" (band: min–max over seeds)" if "seed" in spec.axes else ""),
         fontsize=9,
     )
     ax.grid(alpha=0.3)

@@ -178,7 +178,7 @@ def dva_section(summary: dict) -> list[str]:
     lines += [
         "",
         "FRF peaks in (m/s²)/m. The bending band is 0.7–1.6 × the target-mode frequency; below it the",
-        "carbody peak at 300 km/h is the rigid-body/bogie hump near 5 Hz, which no absorber moves.",
+        f"carbody peak at {summary['speed_kmh']:g} km/h is the rigid-body/bogie hump near 5 Hz, which no absorber moves.",
         "The vehicle-tuned designs minimise the carbody-centre peak in that band only; they leave the",
         "equipment freer (see its column). The paper's reductions come from its SIMPACK model, not",
         "from this planar model.",

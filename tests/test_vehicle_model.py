@@ -252,3 +252,13 @@ def test_shipped_cases_run_on_the_scikit_fem_beam_and_match_the_analytical_modes
     err = np.max(np.abs(a - b)) / np.max(np.abs(a))
     assert err < 1e-5
     assert err > 0  # two computations: the FE beam is not the analytical basis under another name
+
+
+@pytest.mark.parametrize("name", ["paper_set_a", "paper_set_b"])
+def test_damped_mode_labels_tell_every_mode_apart(name):
+    from cases.vehicle_file import load_vehicle
+    from coupling import assemble, damped_modes
+
+    labels = damped_modes(assemble(load_vehicle(name).vehicle)).labels
+    assert len(set(labels)) == len(labels)
+    assert {"bogies bounce, in phase", "bogies bounce, anti-phase"} <= set(labels)

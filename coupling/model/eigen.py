@@ -22,7 +22,10 @@ class DampedModes:
     zeta : ndarray
         Damping ratio −Re λ/|λ| [-].
     labels : tuple of str
-        Dominant DOF of each mode (largest share of x_iᴴ M_ii x_i over the massive DOFs).
+        Dominant DOF of each mode (largest share of x_iᴴ M_ii x_i over the massive DOFs); the
+        two bogies' twin modes, where both bogies move alike, are told apart as "bogies bounce,
+        in phase" / "anti-phase" (likewise pitch), and any label still repeated gets "#2", "#3"
+        in order of frequency.
     participation : ndarray, shape (n_modes, n_massive)
         Those shares, each row summing to 1.
     real_poles : ndarray
@@ -51,6 +54,25 @@ class DampedModes:
         return [k for k, lab in enumerate(self.labels) if label in lab]
 
 
+def _distinct(labels, X, dof_names) -> tuple[str, ...]:
+    """Labels that tell repeated ones apart (see :class:`DampedModes`)."""
+    out = list(labels)
+    for k, lab in enumerate(labels):
+        for motion in ("bounce", "pitch"):
+            if lab in (f"bogie 1 {motion}", f"bogie 2 {motion}"):
+                a, b = X[dof_names.index(f"bogie 1 {motion}"), k], X[dof_names.index(f"bogie 2 {motion}"), k]
+                if min(abs(a), abs(b)) < 0.5 * max(abs(a), abs(b)):
+                    continue  # one bogie moves: its own label says it
+                # twin modes: the same or opposite motion of the two bogies
+                out[k] = f"bogies {motion}, {'in phase' if np.real(a * np.conj(b)) > 0 else 'anti-phase'}"
+    seen = {}
+    for k, lab in enumerate(out):
+        seen[lab] = seen.get(lab, 0) + 1
+        if seen[lab] > 1:
+            out[k] = f"{lab} #{seen[lab]}"
+    return tuple(out)
+
+
 def damped_modes(model: VehicleModel, *, real_tol: float = 1e-9) -> DampedModes:
     """Poles of the vehicle model, labelled by their dominant DOF.
 
@@ -67,7 +89,7 @@ def damped_modes(model: VehicleModel, *, real_tol: float = 1e-9) -> DampedModes:
     share = (share / share.sum(axis=0)).T
     order = np.argsort(np.abs(lam_o))
     dof_names = [model.dofs[i] for i in ss.massive]
-    labels = tuple(dof_names[int(np.argmax(share[k]))] for k in order)
+    labels = _distinct([dof_names[int(np.argmax(share[k]))] for k in order], X[:, order], dof_names)
     return DampedModes(
         f_hz=np.abs(lam_o[order]) / (2 * np.pi),
         f_damped_hz=lam_o[order].imag / (2 * np.pi),

@@ -1,0 +1,85 @@
+"""One style for every figure: plain-language names of outputs, schemes and quantities with
+their units, one colour per mount scheme in every figure, and the saving of a figure."""
+
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+
+SCHEMES = {
+    "original": ("original mounts", "0.25"),
+    "kelvin_voigt": ("Kelvin–Voigt, closed form", "C0"),
+    "three_element": ("three-element, closed form", "C1"),
+    "kelvin_voigt_refined": ("Kelvin–Voigt, free–free μ'", "C2"),
+    "three_element_refined": ("three-element, free–free μ'", "C3"),
+    "kelvin_voigt_vehicle": ("Kelvin–Voigt, tuned on the vehicle", "C4"),
+    "three_element_vehicle": ("three-element, tuned on the vehicle", "C5"),
+}
+_EXTRA_COLOURS = ("C6", "C8", "C9", "C7")
+
+OUTPUTS = {
+    "carbody_centre": "carbody centre",
+    "over_bogie_1": "carbody over bogie 1",
+    "over_bogie_2": "carbody over bogie 2",
+}
+
+AXES = {
+    "speed_kmh": "speed [km/h]",
+    "seed": "track seed",
+    "mount": "mount scheme",
+    "track": "track spectrum",
+    "equipment_xi_m": "equipment position ξ [m]",
+    "equipment_mass_kg": "equipment mass [kg]",
+    "n_elements": "beam elements",
+    "duration_s": "record length [s]",
+}
+
+
+def scheme_label(name: str) -> str:
+    """'three_element' → 'three-element, closed form'; a file's own scheme keeps its name."""
+    return SCHEMES.get(name, (f"{name} (vehicle file)", None))[0]
+
+
+def scheme_colour(name: str, others=()) -> str:
+    """The scheme's colour, the same in every figure (file schemes in order of ``others``)."""
+    if name in SCHEMES:
+        return SCHEMES[name][1]
+    extra = [s for s in others if s not in SCHEMES]
+    i = extra.index(name) if name in extra else 0
+    return _EXTRA_COLOURS[i % len(_EXTRA_COLOURS)]
+
+
+def output_label(name: str) -> str:
+    """'carbody_centre' → 'carbody centre'; an equipment unit → 'equipment <name>'."""
+    return OUTPUTS.get(name, name if name.startswith("equipment") else f"equipment {name}")
+
+
+def column_label(column: str) -> str:
+    """A study result column in words with its unit (y axis of the study plots)."""
+    for prefix, text in (
+        ("rms_psd_", "RMS acceleration, PSD method [m/s²]"),
+        ("rms_", "RMS acceleration [m/s²]"),
+        ("sperling_line_sum_", "Sperling Wz, line sum [-]"),
+        ("sperling_", "Sperling Wz [-]"),
+        ("frf_peak_hz_", "FRF peak frequency [Hz]"),
+        ("frf_peak_", "FRF peak [(m/s²)/m]"),
+    ):
+        if column.startswith(prefix):
+            return f"{text}, {output_label(column.removeprefix(prefix))}"
+    if column.startswith("f_") and column.endswith("_hz"):
+        return f"{column.removeprefix('f_').removesuffix('_hz').replace('_', ' ')} frequency [Hz]"
+    return column
+
+
+def axis_label(axis: str) -> str:
+    """A study axis in words with its unit."""
+    return AXES.get(axis, axis)
+
+
+def save(fig, path) -> None:
+    """Lay out, write (120 dpi) and close a figure."""
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
