@@ -4,10 +4,17 @@ The shifted matrix K − σM (σ < 0) of a free–free structure is symmetric po
 Measured on this project's 85k-DOF shell carbody (2 cores): SciPy's SuperLU (COLAMD) needs about
 50 s for the factorisation and the Lanczos solves, the symmetric MMD ordering longer still;
 Intel MKL PARDISO (through ``pypardiso``, installed with the package where MKL wheels exist)
-with METIS ordering and no iterative refinement does it in a few seconds. PARDISO is called
-directly for the solve phase, with index arrays prepared once (``pypardiso.spsolve`` would
-hash the matrix and convert its indices on every solve). Where PARDISO is missing, SuperLU is
-the fallback, and the choice is reported.
+with METIS ordering and no iterative refinement does it in a few seconds.
+
+Measured in one run (``python -m benchmarks solvers``; 26 modes by shift-invert Lanczos, 2
+cores): at 21k DOFs PARDISO through its solve phase 1.7 s, through pypardiso's public
+``solve`` 2.9 s (it hashes the matrix and converts its indices on every call), SuperLU 4.7 s;
+at 85k DOFs 5.8 s, 10.8 s and about 47 s. MUMPS (python-mumps 0.0.2, METIS; measured in a
+NumPy 1.26 environment) took 1.5 s and 6.2 s — but the only wheel of python-mumps is built
+against NumPy 1.x and does not import beside NumPy 2, so it cannot serve here. PARDISO therefore stays, called through its solve phase with index arrays
+prepared once (:class:`PardisoFactor`); pypardiso is pinned to 0.4.x, where that handle
+exists, and where it is missing the public API is used (:class:`PardisoPublicFactor`). Where
+PARDISO is missing altogether, SuperLU is the fallback, and the choice is reported.
 """
 
 from __future__ import annotations
@@ -102,6 +109,31 @@ class PardisoFactor:
             pass
 
 
+class PardisoPublicFactor:
+    """PARDISO through pypardiso's public API only (``factorize`` once, ``solve`` per call).
+
+    Parameters
+    ----------
+    A : sparse matrix
+        Symmetric positive definite (only its upper triangle is used).
+    """
+
+    name = "pardiso"
+
+    def __init__(self, A):
+        from pypardiso import PyPardisoSolver
+
+        self._ps = PyPardisoSolver(mtype=2)
+        for i, v in ((2, 2), (8, 0), (10, 8)):  # METIS, no refinement, pivot perturbation 1e-8
+            self._ps.set_iparm(i, v)
+        self._A = sp.triu(sp.csr_matrix(A), format="csr")
+        self._A.sort_indices()
+        self._ps.factorize(self._A)
+
+    def solve(self, b):
+        return self._ps.solve(self._A, np.asarray(b, dtype=float))
+
+
 def pardiso_available() -> bool:
     """True where pypardiso and its MKL library load."""
     try:
@@ -120,4 +152,6 @@ def factorize(A, method: str = "auto"):
         raise ValueError(f"solver must be 'auto', 'pardiso' or 'superlu', got {method!r}")
     if method == "superlu" or (method == "auto" and not pardiso_available()):
         return SuperLUFactor(A)
-    return PardisoFactor(A)
+    from pypardiso import PyPardisoSolver
+
+    return PardisoFactor(A) if hasattr(PyPardisoSolver(), "_mkl_pardiso") else PardisoPublicFactor(A)
