@@ -141,3 +141,27 @@ def test_coupling_imports_neither_fem_nor_skfem():
     code = "import sys, coupling; bad = [m for m in ('fem', 'skfem') if m in sys.modules]; print(bad)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
+
+
+def test_every_factorisation_solves_the_same_system():
+    import scipy.sparse as sp
+
+    from reduction.solvers import (
+        PardisoFactor,
+        PardisoPublicFactor,
+        SuperLUFactor,
+        factorize,
+        pardiso_available,
+    )
+
+    rng = np.random.default_rng(3)
+    B = sp.random(300, 300, density=0.02, random_state=4)
+    A = (B @ B.T + sp.identity(300) * 5.0).tocsr()  # symmetric positive definite
+    b = rng.standard_normal(300)
+    x = np.linalg.solve(A.toarray(), b)
+    makers = [SuperLUFactor] + ([PardisoFactor, PardisoPublicFactor] if pardiso_available() else [])
+    for make in makers:
+        assert np.allclose(make(A).solve(b), x, rtol=1e-9, atol=1e-12), make.__name__
+    assert factorize(A, "superlu").name == "superlu"
+    with pytest.raises(ValueError, match="solver must be"):
+        factorize(A, "cholmod")
