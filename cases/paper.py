@@ -35,7 +35,6 @@ from .vehicle_file import VehicleCase, describe_carbody_model, load_vehicle, spe
 
 DEFAULT_CASE = "paper_set_a"
 OTHER_CASES = ("paper_set_b",)
-#: Frequency grid of the paper's FRF figures [Hz]: 0.005 Hz steps, peaks refined by a parabola.
 #: Ride sweep of Figs 16–17: the paper's track (US class 5) and speeds.
 RIDE = {"track": "fra5", "duration_s": 60.0, "seed": 1}
 RIDE_SPEEDS_KMH = np.arange(160.0, 361.0, 20.0)
@@ -89,6 +88,189 @@ def _peaks_at_speed(frf: FrequencyResponse, equipment: str) -> dict:
     )
 
 
+@dataclass(frozen=True)
+class AbsorberResults:
+    """The absorber part of the reproduction (Figs 4, 5, 7–14, Table 3) for one vehicle."""
+
+    mass_ratio: D.MassRatio
+    hinf: list
+    table3: absorber.Table3
+    kb: dict
+    mass: dict
+    optimum: dict
+    designs: dict  # single-mode designs at the case's μ_e
+    frf_schemes: dict  # FRFs at the speed: original and closed-form mounts
+
+
+def absorber_results(v, eq_name: str, speed: float) -> AbsorberResults:
+    """Every absorber result of the paper for vehicle ``v`` and unit ``eq_name`` at ``speed`` [m/s]."""
+    mr = D.mass_ratio(v, eq_name)
+    t3 = absorber.table3(v, eq_name, speed, F_HZ)
+    designs = {
+        "kelvin_voigt_den_hartog": dva.den_hartog(mr.mu_e),
+        "kelvin_voigt_hinf": dva.kelvin_voigt_hinf(mr.mu_e),
+        "three_element_fixed_point": dva.three_element_fixed_point(mr.mu_e),
+        "three_element_hinf": dva.three_element_hinf(mr.mu_e),
+    }
+    frf_schemes = {
+        key: frequency_response(
+            assemble(v.with_mount(t3.schemes[key]["mount"], eq_name)), F_HZ, equipment=True, speed_m_s=speed
+        )
+        for key in ("original", "kelvin_voigt", "three_element")
+    }
+    return AbsorberResults(
+        mass_ratio=mr,
+        hinf=absorber.hinf_table(),
+        table3=t3,
+        kb=absorber.kb_sweep(v, eq_name, speed, F_HZ),
+        mass=absorber.mass_sweep(v, eq_name, speed, F_HZ),
+        optimum=absorber.optimum_vs_mass_ratio(),
+        designs=designs,
+        frf_schemes=frf_schemes,
+    )
+
+
+def ride_over_speed(v, t3, eq_name: str):
+    """Figs 16–17: the original mount and the closed-form optimal mounts of Table 3 over speed."""
+    schemes = {
+        k: v.with_mount(t3.schemes[k]["mount"], eq_name)
+        for k in ("original", "kelvin_voigt", "three_element")
+    }
+    return ride_sweep(
+        schemes,
+        track_spectrum(RIDE["track"]),
+        RIDE_SPEEDS_KMH / 3.6,
+        duration=RIDE["duration_s"],
+        seed=RIDE["seed"],
+        progress=False,
+    )
+
+
+def _ride_summary(sweep, eq_name: str) -> dict:
+    def series(scheme, quantity, output):
+        return sweep.get(scheme, quantity, output).tolist()
+
+    return {
+        "speeds_kmh": sweep.speeds_kmh.tolist(),
+        "track": sweep.settings["spectrum"],
+        "settings": sweep.settings,
+        **{
+            s: {
+                "rms_carbody_centre": series(s, "rms", "carbody_centre"),
+                "rms_equipment": series(s, "rms", eq_name),
+                "sperling_carbody_centre": series(s, "sperling", "carbody_centre"),
+                "sperling_equipment": series(s, "sperling", eq_name),
+                "sperling_line_sum_carbody_centre": series(s, "sperling_line_sum", "carbody_centre"),
+            }
+            for s in sweep.schemes
+        },
+        "method_agreement": sweep.method_agreement,
+    }
+
+
+def _summary(default, cases, figs2, frfs, ab: AbsorberResults, sweep, filt) -> dict:
+    v = default.vehicle
+    eq_name = v.equipment[0].name
+    mr = ab.mass_ratio
+    return {
+        "case": default.name,
+        "speed_kmh": default.paper.speed_kmh,
+        "fig2": figs2[default.name].peak_frequencies(),
+        "fig2_by_case": {n: f.peak_frequencies() for n, f in figs2.items()},
+        "filter_300kmh_hz": {k: val.tolist() for k, val in filt.items()},
+        "frf_300kmh": {n: _peaks_at_speed(frfs[n], cases[n].vehicle.equipment[0].name) for n in cases},
+        "frf_300kmh_minima_hz": [e.f_hz for e in frfs[default.name].minima("carbody_centre", (0.5, 30.0))],
+        "modes": damped_modes(assemble(v)).to_rows(),
+        "dva": {
+            "definitions": "mu_e = (m_e/m_c) phi^2 with modal mass m_c; gamma = omega_a/omega_r, "
+            "omega_a^2 = k/m_a; alpha = kb/k; zeta = c/(2 m_a omega_a); peak = max |X/X_st|",
+            "mass_ratio": {
+                "phi_at_mount": mr.phi,
+                "mu": mr.mu,
+                "mu_e": mr.mu_e,
+                "mu_refined": mr.mu_refined,
+                "target_mode_hz": mr.omega_r / (2 * np.pi),
+            },
+            "hinf_table": ab.hinf,
+            "position": absorber.position_sweep(v, eq_name),
+            "table3": ab.table3.to_summary(),
+            "at_case_mu_e": {k: d.to_dict() for k, d in ab.designs.items()},
+        },
+        "ride": _ride_summary(sweep, eq_name),
+        "paper_stated": default.paper.model_dump(exclude_none=True),
+        "cases": {n: {"description": c.description, "file": c.path.name} for n, c in cases.items()},
+        "carbody_model": describe_carbody_model(default),
+    }
+
+
+def _figures(default, figs2, ab: AbsorberResults, sweep, model_frfs, filt) -> dict:
+    """``{file name: draw(path)}`` of every figure of the report."""
+    speed_kmh = default.paper.speed_kmh
+    eq_name = default.vehicle.equipment[0].name
+    mu = ab.mass_ratio.mu_e
+    d = ab.designs
+    fp = d["three_element_fixed_point"]
+    track = sweep.settings["spectrum"]
+    return {
+        "fig2.png": lambda p: plots.fig2(figs2[default.name], p, title=default.description),
+        "fig4.png": lambda p: plots.fig4(ab.table3.schemes["three_element"]["mount"], p),
+        "fig5.png": lambda p: plots.fig5(ab.kb, p, speed_kmh),
+        "fig7.png": lambda p: plots.fixed_point_curves(
+            mu, fp.gamma, fp.alpha, p, f"Fig. 7 — fixed points P, Q, R at the optimal tuning (μ_e = {mu:.4f})"
+        ),
+        "fig8.png": lambda p: plots.fixed_point_curves(
+            mu,
+            1.05 * fp.gamma,
+            0.6 * fp.alpha,
+            p,
+            f"Fig. 8 — fixed points of a detuned absorber (γ = 1.05 γ_opt, α = 0.6 α_opt, μ_e = {mu:.4f})",
+        ),
+        "fig9.png": lambda p: plots.design_curves(
+            mu,
+            {
+                "three-element, fixed point (closed form)": fp,
+                "three-element, numerical H∞": d["three_element_hinf"],
+            },
+            p,
+            f"Fig. 9 — closed-form vs numerical optimum (μ_e = {mu:.4f})",
+        ),
+        "fig10.png": lambda p: plots.design_curves(
+            mu,
+            {
+                "Kelvin–Voigt, Den Hartog": d["kelvin_voigt_den_hartog"],
+                "three-element, fixed point": fp,
+                "Kelvin–Voigt, H∞": d["kelvin_voigt_hinf"],
+                "three-element, H∞": d["three_element_hinf"],
+            },
+            p,
+            f"Fig. 10 — Kelvin–Voigt vs three-element at equal μ_e = {mu:.4f} and position",
+        ),
+        "fig11.png": lambda p: plots.fig11(ab.optimum, p),
+        "fig12.png": lambda p: plots.schemes_at_speed(
+            ab.frf_schemes, "carbody_centre", p, speed_kmh, "Fig. 12 — carbody centre", filt
+        ),
+        "fig13.png": lambda p: plots.schemes_at_speed(
+            ab.frf_schemes, eq_name, p, speed_kmh, "Fig. 13 — equipment"
+        ),
+        "fig14.png": lambda p: plots.fig14(ab.hinf, ab.optimum, ab.mass, p, speed_kmh),
+        "carbody_models.png": lambda p: plots.compare_frf(model_frfs, p, speed_kmh, default.name),
+        "fig16.png": lambda p: plots.ride(
+            sweep,
+            "rms",
+            p,
+            ["carbody_centre", eq_name],
+            title=f"Fig. 16 — RMS acceleration vs speed ({track})",
+        ),
+        "fig17.png": lambda p: plots.ride(
+            sweep,
+            "sperling",
+            p,
+            ["carbody_centre", eq_name],
+            title=f"Fig. 17 — Sperling index vs speed ({track})",
+        ),
+    }
+
+
 def reproduce(
     out_dir="out/paper",
     case=DEFAULT_CASE,
@@ -103,189 +285,43 @@ def reproduce(
     file) that of the main case only.
     """
     names = [case, *[c for c in others if c != case]]
-    steps = tqdm(total=3 * len(names) + 10, desc="carbody paper", disable=not progress)
+    bar = tqdm(total=len(names) + 5, desc="carbody paper", disable=not progress)
+
+    def done(what):
+        bar.set_postfix_str(what)
+        bar.update()
+
     cases, figs2, frfs = {}, {}, {}
     for i, name in enumerate(names):
         c = load_vehicle(name, carbody_model=carbody_model, modes_file=modes_file if i == 0 else None)
-        cases[c.name] = c
-        steps.update()
-        figs2[c.name] = fig2(c)
-        steps.update()
-        frfs[c.name] = frf_at_speed(c, c.paper.speed_kmh)
-        steps.update()
+        cases[c.name], figs2[c.name], frfs[c.name] = c, fig2(c), frf_at_speed(c, c.paper.speed_kmh)
+        done(f"case {c.name}")
     default = cases[next(iter(cases))]
     v = default.vehicle
+    eq_name = v.equipment[0].name
     speed_kmh = default.paper.speed_kmh
     V = speed_m_s(speed_kmh)
     filt = filter_frequencies(V, v.bogie_half_distance, v.half_wheelbase)
-    modes = damped_modes(assemble(v))
-    eq_name = v.equipment[0].name
-
-    # absorber design (Figs 4, 5, 7–11, 14, Table 3)
-    mr = D.mass_ratio(v, eq_name)
-    hinf = absorber.hinf_table()
-    steps.update()
-    t3 = absorber.table3(v, eq_name, V, F_HZ)
-    steps.update()
-    kb = absorber.kb_sweep(v, eq_name, V, F_HZ)
-    mass = absorber.mass_sweep(v, eq_name, V, F_HZ)
-    opt = absorber.optimum_vs_mass_ratio()
-    steps.update()
-    d_fp = dva.three_element_fixed_point(mr.mu_e)
-    d_hinf = dva.three_element_hinf(mr.mu_e)
-    d_dh = dva.den_hartog(mr.mu_e)
-    d_kv = dva.kelvin_voigt_hinf(mr.mu_e)
-    frf_schemes = {
-        key: frequency_response(
-            assemble(v.with_mount(t3.schemes[key]["mount"], eq_name)), F_HZ, equipment=True, speed_m_s=V
-        )
-        for key in ("original", "kelvin_voigt", "three_element")
-    }
-    steps.update()
-
-    # ride over speed (Figs 16–17): the original mount and the closed-form optimal mounts of Table 3
-    ride_schemes = {
-        k: v.with_mount(t3.schemes[k]["mount"], eq_name)
-        for k in ("original", "kelvin_voigt", "three_element")
-    }
-    sweep = ride_sweep(
-        ride_schemes,
-        track_spectrum(RIDE["track"]),
-        RIDE_SPEEDS_KMH / 3.6,
-        duration=RIDE["duration_s"],
-        seed=RIDE["seed"],
-        progress=False,
-    )
-    steps.update()
-
-    summary = {
-        "case": default.name,
-        "speed_kmh": speed_kmh,
-        "fig2": figs2[default.name].peak_frequencies(),
-        "fig2_by_case": {n: f.peak_frequencies() for n, f in figs2.items()},
-        "filter_300kmh_hz": {k: val.tolist() for k, val in filt.items()},
-        "frf_300kmh": {n: _peaks_at_speed(frfs[n], cases[n].vehicle.equipment[0].name) for n in cases},
-        "frf_300kmh_minima_hz": [e.f_hz for e in frfs[default.name].minima("carbody_centre", (0.5, 30.0))],
-        "modes": modes.to_rows(),
-        "dva": {
-            "definitions": "mu_e = (m_e/m_c) phi^2 with modal mass m_c; gamma = omega_a/omega_r, "
-            "omega_a^2 = k/m_a; alpha = kb/k; zeta = c/(2 m_a omega_a); peak = max |X/X_st|",
-            "mass_ratio": {
-                "phi_at_mount": mr.phi,
-                "mu": mr.mu,
-                "mu_e": mr.mu_e,
-                "mu_refined": mr.mu_refined,
-                "target_mode_hz": mr.omega_r / (2 * np.pi),
-            },
-            "hinf_table": hinf,
-            "position": absorber.position_sweep(v, eq_name),
-            "table3": t3.to_summary(),
-            "at_case_mu_e": {
-                "kelvin_voigt_den_hartog": d_dh.to_dict(),
-                "kelvin_voigt_hinf": d_kv.to_dict(),
-                "three_element_fixed_point": d_fp.to_dict(),
-                "three_element_hinf": d_hinf.to_dict(),
-            },
-        },
-        "ride": {
-            "speeds_kmh": sweep.speeds_kmh.tolist(),
-            "track": sweep.settings["spectrum"],
-            "settings": sweep.settings,
-            **{
-                scheme: {
-                    "rms_carbody_centre": sweep.get(scheme, "rms", "carbody_centre").tolist(),
-                    "rms_equipment": sweep.get(scheme, "rms", eq_name).tolist(),
-                    "sperling_carbody_centre": sweep.get(scheme, "sperling", "carbody_centre").tolist(),
-                    "sperling_equipment": sweep.get(scheme, "sperling", eq_name).tolist(),
-                    "sperling_line_sum_carbody_centre": sweep.get(
-                        scheme, "sperling_line_sum", "carbody_centre"
-                    ).tolist(),
-                }
-                for scheme in sweep.schemes
-            },
-            "method_agreement": sweep.method_agreement,
-        },
-        "paper_stated": default.paper.model_dump(exclude_none=True),
-        "cases": {n: {"description": c.description, "file": c.path.name} for n, c in cases.items()},
-        "carbody_model": describe_carbody_model(default),
-    }
-    steps.update()
+    ab = absorber_results(v, eq_name, V)
+    done("absorber")
+    sweep = ride_over_speed(v, ab.table3, eq_name)
+    done("ride")
+    summary = _summary(default, cases, figs2, frfs, ab, sweep, filt)
     # the carbody model behind it: the three FE models side by side, and the mode count
-    models, model_frfs = model_study.models_side_by_side(default, speed_kmh)
-    steps.update()
-    summary["carbody_models"] = models
+    summary["carbody_models"], model_frfs = model_study.models_side_by_side(default, speed_kmh)
+    done("carbody models")
     summary["mode_count"] = {
         src: model_study.mode_count(default, src, speed_kmh) for src in model_study.MODE_COUNT_MODELS
     }
-    steps.update()
+    done("mode count")
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    mu = mr.mu_e
-    figures = {
-        "fig2.png": lambda p: plots.fig2(figs2[default.name], p, title=default.description),
-        "fig4.png": lambda p: plots.fig4(t3.schemes["three_element"]["mount"], p),
-        "fig5.png": lambda p: plots.fig5(kb, p, speed_kmh),
-        "fig7.png": lambda p: plots.fixed_point_curves(
-            mu,
-            d_fp.gamma,
-            d_fp.alpha,
-            p,
-            f"Fig. 7 — fixed points P, Q, R at the optimal tuning (μ_e = {mu:.4f})",
-        ),
-        "fig8.png": lambda p: plots.fixed_point_curves(
-            mu,
-            1.05 * d_fp.gamma,
-            0.6 * d_fp.alpha,
-            p,
-            f"Fig. 8 — fixed points of a detuned absorber (γ = 1.05 γ_opt, α = 0.6 α_opt, μ_e = {mu:.4f})",
-        ),
-        "fig9.png": lambda p: plots.design_curves(
-            mu,
-            {"three-element, fixed point (closed form)": d_fp, "three-element, numerical H∞": d_hinf},
-            p,
-            f"Fig. 9 — closed-form vs numerical optimum (μ_e = {mu:.4f})",
-        ),
-        "fig10.png": lambda p: plots.design_curves(
-            mu,
-            {
-                "Kelvin–Voigt, Den Hartog": d_dh,
-                "three-element, fixed point": d_fp,
-                "Kelvin–Voigt, H∞": d_kv,
-                "three-element, H∞": d_hinf,
-            },
-            p,
-            f"Fig. 10 — Kelvin–Voigt vs three-element at equal μ_e = {mu:.4f} and position",
-        ),
-        "fig11.png": lambda p: plots.fig11(opt, p),
-        "fig12.png": lambda p: plots.schemes_at_speed(
-            frf_schemes, "carbody_centre", p, speed_kmh, "Fig. 12 — carbody centre", filt
-        ),
-        "fig13.png": lambda p: plots.schemes_at_speed(
-            frf_schemes, eq_name, p, speed_kmh, "Fig. 13 — equipment"
-        ),
-        "fig14.png": lambda p: plots.fig14(hinf, opt, mass, p, speed_kmh),
-        "carbody_models.png": lambda p: plots.compare_frf(model_frfs, p, speed_kmh, default.name),
-        "fig16.png": lambda p: plots.ride(
-            sweep,
-            "rms",
-            p,
-            ["carbody_centre", eq_name],
-            title=f"Fig. 16 — RMS acceleration vs speed ({sweep.settings['spectrum']})",
-        ),
-        "fig17.png": lambda p: plots.ride(
-            sweep,
-            "sperling",
-            p,
-            ["carbody_centre", eq_name],
-            title=f"Fig. 17 — Sperling index vs speed ({sweep.settings['spectrum']})",
-        ),
-    }
-    for fname, draw in figures.items():
+    for fname, draw in _figures(default, figs2, ab, sweep, model_frfs, filt).items():
         atomic_write(out / fname, draw)
     write_frf_csv(out / f"frf_{speed_kmh:g}kmh.csv", frfs[default.name], ["carbody_centre", eq_name])
     write_json(out / "summary.json", summary)
     write_text(out / "report.md", report.paper_report(summary, cases))
-    steps.update()
-    steps.close()
+    done("files")
+    bar.close()
     return summary
