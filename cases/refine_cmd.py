@@ -20,115 +20,123 @@ from .output import write_csv, write_json
 from .vehicle_file import load_vehicle
 
 
+def _beam_study(case, model: str, levels: int, start: int):
+    """(result, rows, h, errors, table, summary) of a beam model against its exact frequencies."""
+    cb = case.spec.carbody
+    L, EI, rho_a = cb.length_m, cb.bending_stiffness_n_m2, cb.mass_kg / cb.length_m
+    if model == "eb":
+        from fem import Beam
+
+        beam = Beam.uniform(L, EI, rho_a)
+        ref = euler_bernoulli_modes(L, EI, rho_a, 3).f_hz
+        build, reference = (lambda n: assemble_beam(beam, n)), "analytical free-free Euler-Bernoulli roots"
+    else:
+        beam = timoshenko_beam(case.spec, case.path)
+        s = beam.segments[0]
+        ref = timoshenko_free_free_hz(
+            L, s.bending_stiffness, s.shear_stiffness, s.mass_per_length, s.rotary_inertia, 3
+        )
+        build, reference = (
+            (lambda n: assemble_timoshenko(beam, n)),
+            "exact free-free Timoshenko frequency equation",
+        )
+    study = refinement_study(build, [start * 2**k for k in range(levels)], ref)
+    errors = {
+        f"elastic mode {k + 1} (rate {study.rate[k]:.2f})": np.abs(study.rel_error[:, k]) for k in range(3)
+    }
+    result = {
+        "case": case.name,
+        "model": model,
+        "reference": reference,
+        "reference_hz": ref.tolist(),
+        "fitted_rate": study.rate.tolist(),
+        "levels": study.to_rows(),
+    }
+    table = [f"{'n_el':>5} {'h [m]':>8} " + " ".join(f"{'err f' + str(k + 1):>10}" for k in range(3))]
+    table += [
+        f"{n:>5} {study.h[i]:>8.4f} " + " ".join(f"{e:>10.2e}" for e in study.rel_error[i])
+        for i, n in enumerate(study.levels)
+    ]
+    summary = "fitted rates: " + ", ".join(f"{r:.2f}" for r in study.rate) + " (theory: 4)"
+    return result, result["levels"], study.h, errors, table, summary
+
+
+SHELL_LABELS = ("VERT-BEND-1", "LAT-BEND-1", "TORSION")
+
+
+def _shell_level(carbody, h, x_common):
+    """One shell mesh: its row (frequencies of the labelled modes) and VERT-BEND-1 on the floor line."""
+    m = assemble_shell(carbody, float(h))
+    sm = solve_shell(m, 20)
+    ident = sm.identification
+    k1 = ident.vert_bend_1
+    row = {
+        "mesh_size_m": float(h),
+        "n_dofs": int(m.n_dofs),
+        "seconds": sm.seconds,
+        "verdict": ident.verdict(),
+    }
+    for lab in SHELL_LABELS:
+        k = ident.find(lab)
+        row[f"{lab.lower().replace('-', '_')}_hz"] = float(ident.f_hz[k[0]]) if k else None
+    return row, None if k1 is None else (m.floor_line(x_common) @ sm.elastic_vectors[:, k1])
+
+
+def _shell_study(case, levels: int, mesh_size: float):
+    """(result, rows, h, errors, table, summary) of the shell: Richardson extrapolation, MAC."""
+    carbody = shell_carbody(case.spec, case.path)
+    hs = mesh_size / 2.0 ** np.arange(levels)
+    x_common = np.linspace(0.0, case.spec.carbody.length_m, 41)  # floor centre line, exact at every level
+    rows, shapes = zip(*(_shell_level(carbody, h, x_common) for h in hs), strict=True)
+    rows, finest = list(rows), shapes[-1]
+    for row, sh in zip(rows, shapes, strict=True):  # MAC of VERT-BEND-1 against the finest level
+        row["mac_vert_bend_1_vs_finest"] = (
+            None if sh is None or finest is None else float(mac(sh[:, None], finest[:, None])[0, 0])
+        )
+    result = {"case": case.name, "model": "shell", "levels": rows, "richardson": {}}
+    errors = {}
+    for lab in SHELL_LABELS:
+        fs = [r[f"{lab.lower().replace('-', '_')}_hz"] for r in rows]
+        if any(f is None for f in fs):
+            result["richardson"][lab] = None  # identification refused at some level
+            continue
+        r = richardson(hs, fs)
+        err = np.abs(r["rel_error"])
+        result["richardson"][lab] = {
+            "observed_rate": r["observed_rate"],
+            "extrapolated_hz": r["extrapolated"],
+            "fitted_rate": fitted_rate(hs[:-1], err[:-1], 1e-12),
+        }
+        errors[f"{lab} (observed rate {r['observed_rate']:.2f})"] = err
+    table = [f"{'h [m]':>8} {'DOFs':>8} {'VERT-BEND-1':>12} {'LAT-BEND-1':>11} {'TORSION':>9}"]
+    for r in rows:
+        cells = [
+            f"{r[k]:.4f}" if r[k] is not None else "refused"
+            for k in ("vert_bend_1_hz", "lat_bend_1_hz", "torsion_hz")
+        ]
+        table.append(f"{r['mesh_size_m']:>8.4f} {r['n_dofs']:>8} {cells[0]:>12} {cells[1]:>11} {cells[2]:>9}")
+    rv = result["richardson"].get("VERT-BEND-1")
+    summary = (
+        f"VERT-BEND-1 extrapolated {rv['extrapolated_hz']:.4f} Hz, observed rate {rv['observed_rate']:.2f}"
+        if rv
+        else "VERT-BEND-1 was refused at some level: no extrapolation"
+    )
+    return result, rows, hs, errors, table, summary
+
+
 def refine(vehicle, model: str, levels: int, start: int, mesh_size: float, out: Path) -> dict:
     """Run the study, write refine.csv / refine.png / refine.json, return the result."""
     if levels < (3 if model == "shell" else 2):
         raise ValueError(f"--levels must be at least {3 if model == 'shell' else 2}, got {levels}")
     if start < 1:
         raise ValueError(f"--start must be a positive element count, got {start}")
-    case = load_vehicle(vehicle)
-    cb = case.spec.carbody
-    d = {"length": cb.length_m, "mass": cb.mass_kg, "EI": cb.bending_stiffness_n_m2}
-    if model in ("eb", "timoshenko"):
-        from fem import Beam
-
-        if model == "eb":
-            beam = Beam.uniform(d["length"], d["EI"], d["mass"] / d["length"])
-            ref = euler_bernoulli_modes(d["length"], d["EI"], d["mass"] / d["length"], 3).f_hz
-            build, reference = (
-                (lambda n: assemble_beam(beam, n)),
-                "analytical free-free Euler-Bernoulli roots",
-            )
-        else:
-            beam = timoshenko_beam(case.spec, case.path)
-            s = beam.segments[0]
-            ref = timoshenko_free_free_hz(
-                d["length"], s.bending_stiffness, s.shear_stiffness, s.mass_per_length, s.rotary_inertia, 3
-            )
-            build, reference = (
-                (lambda n: assemble_timoshenko(beam, n)),
-                "exact free-free Timoshenko frequency equation",
-            )
-        study = refinement_study(build, [start * 2**k for k in range(levels)], ref)
-        rows = study.to_rows()
-        errors = {
-            f"elastic mode {k + 1} (rate {study.rate[k]:.2f})": np.abs(study.rel_error[:, k])
-            for k in range(3)
-        }
-        h = study.h
-        result = {
-            "case": case.name,
-            "model": model,
-            "reference": reference,
-            "reference_hz": ref.tolist(),
-            "fitted_rate": study.rate.tolist(),
-            "levels": rows,
-        }
-        table = [f"{'n_el':>5} {'h [m]':>8} " + " ".join(f"{'err f' + str(k + 1):>10}" for k in range(3))]
-        table += [
-            f"{n:>5} {study.h[i]:>8.4f} " + " ".join(f"{e:>10.2e}" for e in study.rel_error[i])
-            for i, n in enumerate(study.levels)
-        ]
-        summary = "fitted rates: " + ", ".join(f"{r:.2f}" for r in study.rate) + " (theory: 4)"
-    elif model == "shell":
-        carbody = shell_carbody(case.spec, case.path)
-        hs = mesh_size / 2.0 ** np.arange(levels)
-        rows, labels_seen, shapes = [], {}, []
-        x_common = np.linspace(0.0, d["length"], 41)  # floor centre line, every level evaluates exactly
-        for h in hs:
-            m = assemble_shell(carbody, float(h))
-            sm = solve_shell(m, 20)
-            ident = sm.identification
-            k1 = ident.vert_bend_1
-            shapes.append(None if k1 is None else (m.floor_line(x_common) @ sm.elastic_vectors[:, k1]))
-            row = {
-                "mesh_size_m": float(h),
-                "n_dofs": int(m.n_dofs),
-                "seconds": sm.seconds,
-                "verdict": ident.verdict(),
-            }
-            for lab in ("VERT-BEND-1", "LAT-BEND-1", "TORSION"):
-                k = ident.find(lab)
-                row[f"{lab.lower().replace('-', '_')}_hz"] = float(ident.f_hz[k[0]]) if k else None
-                labels_seen.setdefault(lab, []).append(row[f"{lab.lower().replace('-', '_')}_hz"])
-            rows.append(row)
-        finest = shapes[-1]
-        for row, sh in zip(rows, shapes, strict=True):  # MAC of VERT-BEND-1 against the finest level
-            row["mac_vert_bend_1_vs_finest"] = (
-                None if sh is None or finest is None else float(mac(sh[:, None], finest[:, None])[0, 0])
-            )
-        result = {"case": case.name, "model": "shell", "levels": rows, "richardson": {}}
-        errors = {}
-        for lab, fs in labels_seen.items():
-            if any(f is None for f in fs):
-                result["richardson"][lab] = None  # identification refused at some level
-                continue
-            r = richardson(hs, fs)
-            result["richardson"][lab] = {
-                "observed_rate": r["observed_rate"],
-                "extrapolated_hz": r["extrapolated"],
-            }
-            err = np.abs(r["rel_error"])
-            result["richardson"][lab]["fitted_rate"] = fitted_rate(hs[:-1], err[:-1], 1e-12)
-            errors[f"{lab} (observed rate {r['observed_rate']:.2f})"] = err
-        h = hs
-        table = [f"{'h [m]':>8} {'DOFs':>8} {'VERT-BEND-1':>12} {'LAT-BEND-1':>11} {'TORSION':>9}"]
-        for r in rows:
-            cells = [
-                f"{r[k]:.4f}" if r[k] is not None else "refused"
-                for k in ("vert_bend_1_hz", "lat_bend_1_hz", "torsion_hz")
-            ]
-            table.append(
-                f"{r['mesh_size_m']:>8.4f} {r['n_dofs']:>8} {cells[0]:>12} {cells[1]:>11} {cells[2]:>9}"
-            )
-        rv = result["richardson"].get("VERT-BEND-1")
-        summary = (
-            f"VERT-BEND-1 extrapolated {rv['extrapolated_hz']:.4f} Hz, observed rate {rv['observed_rate']:.2f}"
-            if rv
-            else "VERT-BEND-1 was refused at some level: no extrapolation"
-        )
-    else:
+    if model not in ("eb", "timoshenko", "shell"):
         raise ValueError(f"--model must be eb, timoshenko or shell, got {model!r}")
+    case = load_vehicle(vehicle)
+    if model == "shell":
+        result, rows, h, errors, table, summary = _shell_study(case, levels, mesh_size)
+    else:
+        result, rows, h, errors, table, summary = _beam_study(case, model, levels, start)
     write_csv(out / "refine.csv", [{k: v for k, v in r.items()} for r in rows])
     write_json(out / "refine.json", result)
     from reduction.io import atomic_write
