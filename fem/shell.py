@@ -108,6 +108,43 @@ class ShellCarbody:
         return a
 
 
+@dataclass(eq=False)
+class Panel:
+    """One flat panel of the shell.
+
+    Attributes
+    ----------
+    mesh : skfem.MeshQuad
+        In the panel's own coordinates (a along ``axes[0]``, b along ``axes[1]``) [m].
+    axes : tuple of ndarray
+        (t1, t2, n): the in-plane unit vectors and the normal, in the carbody frame.
+    origin : ndarray
+        The panel's (a, b) = (0, 0) point in the carbody frame [m].
+    width : float or None
+        Extent along t2 [m] (None for a panel of an imported mesh).
+    full, reduced : skfem.Basis
+        Q9 bases with the full and the reduced (shear) quadrature; set by the assembly.
+    xyz : ndarray
+        Carbody-frame positions of the panel's nodes [m]; set by the assembly.
+    global_nodes : ndarray of int
+        Global node of each of the panel's nodes; set by the assembly.
+    """
+
+    mesh: object
+    axes: tuple
+    origin: np.ndarray
+    width: float | None
+    full: object = None
+    reduced: object = None
+    xyz: np.ndarray | None = None
+    global_nodes: np.ndarray | None = None
+
+    @property
+    def basis(self):
+        """The full-quadrature basis (probes, VTU output)."""
+        return self.full
+
+
 @dataclass(frozen=True)
 class ShellModel:
     """Assembled shell carbody.
@@ -124,8 +161,8 @@ class ShellModel:
     mesh_size : float
     density : float
         Wall density used [kg/m³].
-    panels : list of dict
-        Per panel: mesh, basis and local axes (for probes and VTU output).
+    panels : list of Panel
+        The flat panels with their bases and global nodes (for probes and VTU output).
     """
 
     stiffness: sp.csr_matrix
@@ -156,18 +193,18 @@ class ShellModel:
         if np.any(x < -1e-9) or np.any(x > self.length + 1e-9):
             raise ValueError(f"positions {x.tolist()} m lie outside the carbody [0, {self.length}] m")
         floor = self.panels[0]
-        t1, t2, n = floor["axes"]
-        across = (np.column_stack([np.zeros_like(y), y, np.zeros_like(y)]) - floor["origin"][None, :]) @ t2
-        width = floor["width"] if floor["width"] is not None else np.inf  # imported meshes: unchecked
+        t1, t2, n = floor.axes
+        across = (np.column_stack([np.zeros_like(y), y, np.zeros_like(y)]) - floor.origin[None, :]) @ t2
+        width = floor.width if floor.width is not None else np.inf  # imported meshes: unchecked
         if np.any(across < -1e-9) or np.any(across > width + 1e-9):
             raise ValueError(f"lateral positions {np.unique(y).tolist()} m lie beyond the floor's edges")
         pts = np.column_stack(
-            [np.clip(x, 0, self.length), y, np.full_like(x, floor["origin"][2])]
+            [np.clip(x, 0, self.length), y, np.full_like(x, floor.origin[2])]
         )
-        rel = pts - floor["origin"][None, :]
-        P = sp.csr_matrix(floor["basis"].probes(np.vstack([rel @ t1, rel @ t2])))
+        rel = pts - floor.origin[None, :]
+        P = sp.csr_matrix(floor.basis.probes(np.vstack([rel @ t1, rel @ t2])))
         # w on the floor = n·U with n = ±e_z: pick Uz of the panel's global nodes
-        cols = self.dof(floor["global_nodes"], 2)
+        cols = self.dof(floor.global_nodes, 2)
         sign = float(np.sign(n[2]))
         return sp.csr_matrix((P.data * sign, cols[P.indices], P.indptr), shape=(x.size, self.n_dofs))
 
@@ -292,7 +329,7 @@ def _panels(carbody: ShellCarbody, h: float):
         ss = np.linspace(0.0, width, _divisions(width, h) + 1)
         mesh = MeshQuad.init_tensor(xs, ss)
         origin = np.array([0.0, a[0], a[1]])
-        out.append({"mesh": mesh, "axes": (t1, t2, n), "origin": origin, "width": width})
+        out.append(Panel(mesh, (t1, t2, n), origin, width))
     if carbody.end_walls:
         (y0, z0), (y1, _), (_, z2), _ = carbody.section.vertices
         ys = np.linspace(y0, y1, _divisions(y1 - y0, h) + 1) - y0
@@ -300,7 +337,7 @@ def _panels(carbody: ShellCarbody, h: float):
         for x in (0.0, L):
             mesh = MeshQuad.init_tensor(ys, zs)
             axes = (np.array([0.0, 1.0, 0.0]), np.array([0.0, 0.0, 1.0]), np.array([1.0, 0.0, 0.0]))
-            out.append({"mesh": mesh, "axes": axes, "origin": np.array([x, y0, z0]), "width": y1 - y0})
+            out.append(Panel(mesh, axes, np.array([x, y0, z0]), y1 - y0))
     return out
 
 
@@ -308,13 +345,12 @@ def _assemble_panels(panels, wall: Wall, rho: float, scale: float):
     """K, M and the merged global nodes of a list of flat panels (each gets ``global_nodes``)."""
     coords = []
     for p in panels:
-        p["full"] = Basis(p["mesh"], ElementQuad2(), intorder=FULL)
-        p["reduced"] = Basis(p["mesh"], ElementQuad2(), intorder=REDUCED)
-        p["basis"] = p["full"]
-        loc = p["full"].doflocs  # (2, n_s): local (a, b) coordinates
-        t1, t2, _ = p["axes"]
-        xyz = p["origin"][None, :] + loc[0][:, None] * t1[None, :] + loc[1][:, None] * t2[None, :]
-        p["xyz"] = xyz
+        p.full = Basis(p.mesh, ElementQuad2(), intorder=FULL)
+        p.reduced = Basis(p.mesh, ElementQuad2(), intorder=REDUCED)
+        loc = p.full.doflocs  # (2, n_s): local (a, b) coordinates
+        t1, t2, _ = p.axes
+        xyz = p.origin[None, :] + loc[0][:, None] * t1[None, :] + loc[1][:, None] * t2[None, :]
+        p.xyz = xyz
         coords.append(xyz)
     allc = np.vstack(coords)
     key = np.round(allc / (1e-6 * max(1.0, scale)))
@@ -325,11 +361,11 @@ def _assemble_panels(panels, wall: Wall, rho: float, scale: float):
     M = sp.csr_matrix((6 * n_nodes, 6 * n_nodes))
     start = 0
     for p in panels:
-        ns = p["xyz"].shape[0]
-        p["global_nodes"] = inverse.ravel()[start : start + ns]
+        ns = p.xyz.shape[0]
+        p.global_nodes = inverse.ravel()[start : start + ns]
         start += ns
-        Kl, Ml = _panel_matrices(p["full"], p["reduced"], wall, rho)
-        T = _transformation(p["axes"], p["global_nodes"], n_nodes)
+        Kl, Ml = _panel_matrices(p.full, p.reduced, wall, rho)
+        T = _transformation(p.axes, p.global_nodes, n_nodes)
         K = K + T.T @ Kl @ T
         M = M + T.T @ Ml @ T
     return ((K + K.T) * 0.5).tocsr(), ((M + M.T) * 0.5).tocsr(), nodes
@@ -374,7 +410,7 @@ def assemble_shell(carbody: ShellCarbody, mesh_size: float) -> ShellModel:
     if carbody.mass is not None:
         rho = carbody.mass / (wall.thickness * carbody.wall_area())
     K, M, nodes = _assemble_panels(panels, wall, rho, carbody.length)
-    floor_nodes = np.unique(panels[0]["global_nodes"])
+    floor_nodes = np.unique(panels[0].global_nodes)
     if carbody.lumped:
         M = M.tolil()
         on_line = floor_nodes[np.abs(nodes[floor_nodes, 1]) < 1e-9]
@@ -425,7 +461,7 @@ def panels_from_mesh(mesh):
         area = (a[0, 1] - a[0, 0]) * (a[1, 3] - a[1, 0]) - (a[1, 1] - a[1, 0]) * (a[0, 3] - a[0, 0])
         t[:, area < 0] = t[::-1][:, area < 0]
         panels.append(
-            {"mesh": MeshQuad(loc, t), "axes": (t1, t2, np.cross(t1, t2)), "origin": origin, "width": None}
+            Panel(MeshQuad(loc, t), (t1, t2, np.cross(t1, t2)), origin, None)
         )
     return panels
 
@@ -439,7 +475,7 @@ def assemble_shell_mesh(mesh, wall: Wall, *, mass=None) -> ShellModel:
     pts = np.asarray(mesh.points, dtype=float)
     length = float(np.ptp(pts[:, 0]))
     K, M, nodes = _assemble_panels(panels, wall, 1.0, length)
-    area = sum(float(np.sum(p["full"].dx)) for p in panels)
+    area = sum(float(np.sum(p.full.dx)) for p in panels)
     if mass is not None:
         rho = positive("mass", mass, "kg") / (wall.thickness * area)
     elif wall.density is not None:
@@ -447,17 +483,17 @@ def assemble_shell_mesh(mesh, wall: Wall, *, mass=None) -> ShellModel:
     else:
         raise ValueError("give the carbody mass or the wall density")
     M = M * rho  # assembled with unit density
-    horizontal = [i for i, p in enumerate(panels) if abs(p["axes"][2][2]) > 0.999]
+    horizontal = [i for i, p in enumerate(panels) if abs(p.axes[2][2]) > 0.999]
     if not horizontal:
         raise ValueError("the mesh has no horizontal panel to serve as the floor")
-    floor = min(horizontal, key=lambda i: panels[i]["origin"][2])
+    floor = min(horizontal, key=lambda i: panels[i].origin[2])
     panels.insert(0, panels.pop(floor))
-    sizes = [np.sqrt(np.min(p["full"].dx.sum(axis=1))) for p in panels]
+    sizes = [np.sqrt(np.min(p.full.dx.sum(axis=1))) for p in panels]
     return ShellModel(
         K,
         M.tocsr(),
         nodes,
-        np.unique(panels[0]["global_nodes"]),
+        np.unique(panels[0].global_nodes),
         None,
         float(np.min(sizes)),
         float(rho),
@@ -474,8 +510,8 @@ def shell_mesh(model: ShellModel, vectors=None, names=None):
 
     quads = []
     for p in model.panels:
-        corner = p["basis"].nodal_dofs[0][p["mesh"].t]  # local scalar DOFs at the 4 corners
-        quads.append(p["global_nodes"][corner].T)
+        corner = p.basis.nodal_dofs[0][p.mesh.t]  # local scalar DOFs at the 4 corners
+        quads.append(p.global_nodes[corner].T)
     point_data = {}
     if vectors is not None:
         V = np.asarray(vectors)
