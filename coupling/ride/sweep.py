@@ -187,6 +187,20 @@ def ride_record(solver: TimeSolver, profile: Profile, speed_m_s: float, duration
     return solver.run(wheelset_inputs(profile, model.vehicle.wheelset_xi, speed_m_s, t)), n_settle
 
 
+def _indices(res, n_settle: int, psd, fs: float) -> dict:
+    """Every quantity of :data:`QUANTITIES` per output of one record (NaN for the PSD ones
+    without a spectrum)."""
+    acc = res.acceleration[:, n_settle:]
+    nan = [np.nan] * len(res.names)
+    return {
+        "rms": [rms(a) for a in acc],
+        "rms_psd": nan if psd is None else [psd.rms(o) for o in res.names],
+        "sperling": [sperling_filter(a, fs, skip=n_settle) for a in res.acceleration],
+        "sperling_psd": nan if psd is None else [psd.sperling(o) for o in res.names],
+        "sperling_line_sum": [sperling_line_sum(a, fs).value for a in acc],
+    }
+
+
 def ride_sweep(
     schemes: dict,
     spectrum: TrackSpectrum | None,
@@ -256,18 +270,13 @@ def ride_sweep(
             profile = synthetic_profile(spectrum, v, duration, seed, (lo, hi))
         for name, model in models.items():
             res, n_settle = ride_record(solvers[name], profile, v, duration)
-            acc = res.acceleration[:, n_settle:]
             psd = (
                 None
                 if given is not None
                 else psd_response(model, spectrum, v, points=points, lam_band=(lo, hi))
             )
-            for j, out in enumerate(outputs):
-                values[name]["rms"][i, j] = rms(acc[j])
-                values[name]["rms_psd"][i, j] = np.nan if psd is None else psd.rms(out)
-                values[name]["sperling"][i, j] = sperling_filter(res.acceleration[j], fs, skip=n_settle)
-                values[name]["sperling_psd"][i, j] = np.nan if psd is None else psd.sperling(out)
-                values[name]["sperling_line_sum"][i, j] = sperling_line_sum(acc[j], fs).value
+            for q, row in _indices(res, n_settle, psd, fs).items():
+                values[name][q][i] = row
             bar.update()
     bar.close()
     settings = {
