@@ -318,7 +318,7 @@ def _cmd_sweep(args) -> int:
 
 
 def _cmd_check(args) -> int:
-    from .check import check
+    from .check_cmd import check
 
     kind, lines = check(args.file)
     print(f"{args.file}: a valid {kind} file; resolved values (unit, provenance tag):")

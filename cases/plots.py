@@ -24,25 +24,6 @@ def fig2(fig2, path, title=""):
     _save(fig, path)
 
 
-def frf_at_speed(frfs, output, path, speed_kmh, filters=None):
-    """FRFs of one output per case at a speed; ``output`` is a name or {case: name}."""
-    fig, ax = plt.subplots(figsize=(7.5, 4.2))
-    for case, frf in frfs.items():
-        name = output[case] if isinstance(output, dict) else output
-        ax.semilogy(frf.f_hz, frf.magnitude(name), label=f"{case}: {output_label(name)}")
-    if filters is not None:
-        for k, f in enumerate(filters["carbody_bounce"]):
-            ax.axvline(f, color="0.6", lw=0.8, ls=":", label="bounce filter" if k == 0 else None)
-    ax.set_xlim(0, 25)
-    ax.set_xlabel("frequency [Hz]")
-    what = "carbody centre" if not isinstance(output, dict) else "equipment"
-    ax.set_ylabel(f"{what} acceleration [(m/s²)/m]")
-    ax.set_title(f"{what} FRF, time-lagged input at {speed_kmh:g} km/h, original mounts", fontsize=10)
-    ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=8)
-    _save(fig, path)
-
-
 def _finish_lambda(fig, ax, title, path):
     """Labels, grid and legend of a single-mode |X/X_st| against λ plot, then save."""
     ax.set_xlabel("λ = ω/ω_r")

@@ -12,14 +12,14 @@ w and w' at arbitrary axial positions, so that later stages never need scikit-fe
 from __future__ import annotations
 
 import itertools
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import scipy.sparse as sp
 from skfem import Basis, BilinearForm, ElementLineHermite, MeshLine, asm
 from skfem.helpers import dd, ddot
 
-from .checks import positive
+from .inputs import positive
 
 #: The most elements a beam model accepts. The condition number of K grows as n⁴: beyond ~400
 #: elements round-off exceeds the discretisation error in the first bending frequency (measured
@@ -260,8 +260,15 @@ def _inertia(u, v, w):
     return w.rhoA * u * v
 
 
-def _mesh_nodes(beam: Beam, n_elements: int) -> np.ndarray:
-    """Uniform nodes, with every segment end added so that EI and ρA jump only at nodes."""
+def mesh_nodes(beam: Beam, n_elements: int) -> np.ndarray:
+    """Uniform nodes x [m], with every segment end added so that EI and ρA jump only at nodes.
+
+    Parameters
+    ----------
+    beam : Beam
+    n_elements : int
+        Uniform elements before the segment ends are added.
+    """
     uniform = np.linspace(0.0, beam.length, n_elements + 1)
     nodes = np.union1d(uniform, beam.breakpoints)
     # merge nodes closer than 1e-9 L (a breakpoint that falls on a uniform node)
@@ -285,7 +292,7 @@ def assemble_beam(beam: Beam, n_elements: int = 32) -> BeamModel:
     -------
     BeamModel
     """
-    mesh = MeshLine(_mesh_nodes(beam, check_elements(n_elements)))
+    mesh = MeshLine(mesh_nodes(beam, check_elements(n_elements)))
     basis = Basis(mesh, ElementLineHermite())
     # properties at quadrature points; element-interior points never sit on a breakpoint
     xq = np.asarray(basis.global_coordinates())[0]
@@ -300,9 +307,21 @@ def assemble_beam(beam: Beam, n_elements: int = 32) -> BeamModel:
         slope_dofs=basis.nodal_dofs[1].copy(),
     )
     if beam.lumped_masses:
-        xs = np.array([lm.x for lm in beam.lumped_masses])
-        ms = np.array([lm.mass for lm in beam.lumped_masses])
-        N = model.interpolation(xs)
-        M = (M + N.T @ sp.diags(ms) @ N).tocsr()
-        model = BeamModel(beam, model.nodes, model.stiffness, M, model.w_dofs, model.slope_dofs)
+        model = replace(model, mass=(M + lumped_mass_matrix(beam, model.interpolation)).tocsr())
     return model
+
+
+def lumped_mass_matrix(beam: Beam, interpolation) -> sp.csr_matrix:
+    """Σ m_i N(x_i)ᵀ N(x_i): the beam's lumped masses on the DOFs of any beam model.
+
+    Parameters
+    ----------
+    beam : Beam
+        With its ``lumped_masses`` (x [m], mass [kg]).
+    interpolation : callable
+        ``interpolation(x)`` → sparse (len(x), n_dofs) map from DOFs to the displacement w(x).
+    """
+    xs = np.array([lm.x for lm in beam.lumped_masses])
+    ms = np.array([lm.mass for lm in beam.lumped_masses])
+    N = interpolation(xs)
+    return (N.T @ sp.diags(ms) @ N).tocsr()

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .checks import positive
+from .inputs import positive
 
 
 @dataclass(frozen=True)

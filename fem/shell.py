@@ -31,7 +31,7 @@ import numpy as np
 import scipy.sparse as sp
 from skfem import Basis, BilinearForm, ElementQuad2, MeshQuad, asm
 
-from .checks import positive
+from .inputs import positive
 from .sections import Section
 
 KAPPA_S = 5 / 6

@@ -21,8 +21,8 @@ import scipy.sparse as sp
 from skfem import Basis, BilinearForm, ElementLineP2, MeshLine, asm
 from skfem.helpers import d
 
-from .beam import Beam, BeamSegment, _mesh_nodes, check_elements, element_coordinates
-from .checks import positive
+from .beam import Beam, BeamSegment, check_elements, element_coordinates, lumped_mass_matrix, mesh_nodes
+from .inputs import positive
 
 
 @dataclass(frozen=True)
@@ -138,7 +138,7 @@ def assemble_timoshenko(beam: Beam, n_elements: int = 16) -> TimoshenkoModel:
         raise ValueError(
             "a Timoshenko beam needs TimoshenkoSegment segments (shear stiffness and rotary inertia)"
         )
-    mesh = MeshLine(_mesh_nodes(beam, check_elements(n_elements)))
+    mesh = MeshLine(mesh_nodes(beam, check_elements(n_elements)))
     full = Basis(mesh, ElementLineP2())  # 3-point rule: exact for bending and inertia
     reduced = Basis(mesh, ElementLineP2(), intorder=2)  # 2-point rule for the shear term
     xf = np.asarray(full.global_coordinates())[0]
@@ -155,10 +155,7 @@ def assemble_timoshenko(beam: Beam, n_elements: int = 16) -> TimoshenkoModel:
     M = sp.block_diag([Mw, Mt]).tocsr()
     model = TimoshenkoModel(beam, mesh.p[0].copy(), K, M, full.element_dofs.copy())
     if beam.lumped_masses:
-        xs = np.array([lm.x for lm in beam.lumped_masses])
-        ms = np.array([lm.mass for lm in beam.lumped_masses])
-        N = model.interpolation(xs)
         model = TimoshenkoModel(
-            beam, model.nodes, K, (M + N.T @ sp.diags(ms) @ N).tocsr(), model.element_dofs_w
+            beam, model.nodes, K, (M + lumped_mass_matrix(beam, model.interpolation)).tocsr(), model.element_dofs_w
         )
     return model
