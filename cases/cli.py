@@ -317,6 +317,31 @@ def _cmd_sweep(args) -> int:
     return 0 if result.failed == 0 else 1
 
 
+def _cmd_calibrate(args) -> int:
+    from .calibration import Calibration, write_outputs
+
+    cal = Calibration(args.file)
+    result = cal.fit()
+    with OutputFolder(args.out) as tmp:
+        write_outputs(cal, result, tmp)
+    print(
+        f"{cal.name}: {len(result.parameters)} parameters, {result.evaluations} evaluations, {result.seconds:.2f} s"
+    )
+    for p, v in result.parameters.items():
+        print(f"  {p:<44} {v['start']:>12.6g} -> {v['fitted']:>12.6g}")
+    for t in result.targets:
+        if t["kind"] == "frf":
+            print(f"  {t['what']:<60} RMS log error {t['start']:.4f} -> {t['achieved']:.4f}")
+        else:
+            print(
+                f"  {t['what']:<60} {t['target']:>8g} Hz: {t['achieved']:.6f} Hz ({100 * t['residual_rel']:+.2e} %)"
+            )
+    if result.unpinned:
+        print("  not pinned by the targets: " + ", ".join(result.unpinned))
+    print(f"wrote {args.out}/calibration.json, calibration.md, calibration.png, vehicle.toml")
+    return 0
+
+
 def _cmd_check(args) -> int:
     from .check_cmd import check
 
@@ -463,6 +488,14 @@ def build_parser() -> argparse.ArgumentParser:
     pc.add_argument("vehicle", help="vehicle file or case name (with a [carbody.section] table)")
     pc.add_argument("--mesh-size", type=float, default=0.625, help="shell element size [m]")
     pc.add_argument("--elements", type=int, default=32, help="beam elements")
+
+    pl = command(
+        "calibrate",
+        "fit parameters of a vehicle file to target frequencies or a measured FRF",
+        _cmd_calibrate,
+        "out/calibrate",
+    )
+    pl.add_argument("file", help="calibration TOML (or a shipped one: paper_set_a, paper_set_b)")
 
     pk = command("check", "validate a vehicle or study file and list its resolved values", _cmd_check)
     pk.add_argument("file", help="vehicle or study TOML (or a shipped name)")

@@ -175,7 +175,9 @@ def schemes_at_speed(frfs, output, path, speed_kmh, title, filters=None):
     ``speed_kmh`` None for the in-phase input."""
     fig, ax = plt.subplots(figsize=(7.5, 4.2))
     for scheme, frf in frfs.items():
-        ax.plot(frf.f_hz, frf.magnitude(output), label=scheme_label(scheme), color=scheme_colour(scheme, frfs))
+        ax.plot(
+            frf.f_hz, frf.magnitude(output), label=scheme_label(scheme), color=scheme_colour(scheme, frfs)
+        )
     if filters is not None:
         for k, f in enumerate(filters["carbody_bounce"]):
             ax.axvline(f, color="0.6", lw=0.8, ls=":", label="bounce filter frequencies" if k == 0 else None)
@@ -199,8 +201,12 @@ def ride(sweep, quantity, path, outputs=None, title=None):
     for ax, out in zip(axs[0], outputs, strict=True):
         for s in sweep.schemes:
             ax.plot(
-                sweep.speeds_kmh, sweep.get(s, quantity, out), "o-", ms=3,
-                label=scheme_label(s), color=scheme_colour(s, sweep.schemes),
+                sweep.speeds_kmh,
+                sweep.get(s, quantity, out),
+                "o-",
+                ms=3,
+                label=scheme_label(s),
+                color=scheme_colour(s, sweep.schemes),
             )
         ax.set_title(output_label(out), fontsize=9)
         ax.set_xlabel("speed [km/h]")
@@ -230,7 +236,13 @@ def study(rows, x_axis, column, path, spec):
     for key, by_x in list(groups.items())[:12]:
         xs = sorted(by_x)
         vals = [np.asarray(by_x[x], float) for x in xs]
-        label = ", ".join(f"{axis_label(a)}: {scheme_label(k) if a == 'mount' else k}" for a, k in zip(others, key, strict=True)) or column
+        label = (
+            ", ".join(
+                f"{axis_label(a)}: {scheme_label(k) if a == 'mount' else k}"
+                for a, k in zip(others, key, strict=True)
+            )
+            or column
+        )
         line = ax.plot(xs, [v.mean() for v in vals], "o-", ms=3, label=label)[0]
         if any(v.size > 1 for v in vals):
             ax.fill_between(
@@ -239,7 +251,8 @@ def study(rows, x_axis, column, path, spec):
     ax.set_xlabel(axis_label(x_axis))
     ax.set_ylabel(column_label(column))
     ax.set_title(
-        f"study {spec.name}: {column_label(column)}" + (" (band: min–max over seeds)" if "seed" in spec.axes else ""),
+        f"study {spec.name}: {column_label(column)}"
+        + (" (band: min–max over seeds)" if "seed" in spec.axes else ""),
         fontsize=9,
     )
     ax.grid(alpha=0.3)
@@ -305,4 +318,25 @@ def compare_mac(tables, bases, path):
         ax.set_yticks(range(len(bases[a].labels)), bases[a].labels, fontsize=7)
         ax.set_title(f"{a} vs {b}", fontsize=9)
         fig.colorbar(im, ax=ax, fraction=0.046)
+    _save(fig, path)
+
+
+def calibration(result, path, case_name=""):
+    """Each target's relative error [%] at the start and after the fit (log scale)."""
+    import numpy as np
+
+    rows = [t for t in result.targets if t["kind"] != "frf"]
+    fig, ax = plt.subplots(figsize=(7.5, 0.5 * max(len(result.targets), 2) + 1.5))
+    names = [t["what"] for t in result.targets]
+    before = [abs(t["start"] / t["target"] - 1) if t["kind"] != "frf" else t["start"] for t in result.targets]
+    after = [abs(t["residual_rel"]) for t in result.targets]
+    y = np.arange(len(names))
+    ax.barh(y + 0.2, np.maximum(100 * np.asarray(before), 1e-12), height=0.4, label="start", color="0.6")
+    ax.barh(y - 0.2, np.maximum(100 * np.asarray(after), 1e-12), height=0.4, label="fitted", color="C0")
+    ax.set_yticks(y, names, fontsize=7)
+    ax.set_xscale("log")
+    ax.set_xlabel("|relative error| [%] (RMS log error for a measured FRF)")
+    ax.set_title(f"{case_name}: calibration targets before and after ({len(rows)} frequencies)", fontsize=10)
+    ax.grid(alpha=0.3, which="both", axis="x")
+    ax.legend(fontsize=8)
     _save(fig, path)

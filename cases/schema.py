@@ -300,7 +300,9 @@ def vehicle_rules(spec: VehicleFile) -> list[Problem]:
     if src == "shell" and sec is not None:
         edge = sec.width_m / 2
         offsets = [("secondary.lateral_offset_m", spec.secondary.lateral_offset_m)]
-        offsets += [(f"equipment[{i}].lateral_offset_m", e.lateral_offset_m) for i, e in enumerate(spec.equipment)]
+        offsets += [
+            (f"equipment[{i}].lateral_offset_m", e.lateral_offset_m) for i, e in enumerate(spec.equipment)
+        ]
         for where, y in offsets:
             if y > edge:
                 out.append(Problem(where, f"lies beyond the floor's edge (±{edge:g} m)", y))
@@ -550,3 +552,91 @@ def validate(model: type[Table], data: dict, source, rules=None):
     if problems:
         raise InputError(source, problems)
     return spec
+
+
+# --- calibration file -----------------------------------------------------------------------------
+
+Band = Annotated[list[Annotated[float, Field(ge=0)]], Field(min_length=2, max_length=2)]
+
+
+class CalibrationMeta(Table):
+    """``[calibration]``: the starting vehicle (a shipped case or a path relative to this file)."""
+
+    vehicle: Annotated[str, Field(min_length=1)]
+    seed: Annotated[int, Field(ge=0)] = 1
+    starts: Annotated[int, Field(ge=1, le=20)] = 3
+
+
+class ParameterSpec(Table):
+    """``[[parameter]]``: a positive number of the vehicle file (its TOML path) and its bounds."""
+
+    path: Annotated[str, Field(min_length=1)]
+    min: Positive
+    max: Positive
+
+    @model_validator(mode="after")
+    def _order(self):
+        if not self.min < self.max:
+            raise ValueError(f"min = {self.min} must be below max = {self.max}")
+        return self
+
+
+class TargetSpec(Table):
+    """``[[target]]``: an FRF peak of a configuration, a carbody mode, or a measured FRF."""
+
+    kind: Literal["frf_peak", "mode", "frf"]
+    value_hz: Positive | None = None
+    weight: Positive = 1.0
+    equipment: Literal["none", "rigid", "mounted"] | None = None
+    output: str | None = None
+    band_hz: Band | None = None
+    speed_kmh: Positive | None = None
+    label: str | None = None
+    path: str | None = None
+
+    @model_validator(mode="after")
+    def _keys_of_the_kind(self):
+        need = {
+            "frf_peak": ("value_hz", "equipment", "band_hz"),
+            "mode": ("value_hz", "label"),
+            "frf": ("path", "band_hz"),
+        }[self.kind]
+        allowed = (
+            set(need)
+            | {"weight", "kind"}
+            | {
+                "frf_peak": {"output", "speed_kmh"},
+                "mode": set(),
+                "frf": {"output", "speed_kmh", "equipment"},
+            }[self.kind]
+        )
+        missing = [k for k in need if getattr(self, k) is None]
+        unused = [k for k in type(self).model_fields if k not in allowed and getattr(self, k) is not None]
+        problems = []
+        if missing:
+            problems.append(f"kind = '{self.kind}' needs {', '.join(missing)}")
+        if unused:
+            problems.append(f"{', '.join(unused)} is not used by kind = '{self.kind}'")
+        if self.band_hz is not None and not self.band_hz[0] < self.band_hz[1]:
+            problems.append(f"band_hz = {self.band_hz} must run from low to high")
+        if problems:
+            raise ValueError("; ".join(problems))
+        return self
+
+
+class CalibrationFile(Table):
+    """A whole calibration file."""
+
+    calibration: CalibrationMeta
+    parameter: Annotated[list[ParameterSpec], Field(min_length=1, max_length=20)]
+    target: Annotated[list[TargetSpec], Field(min_length=1, max_length=100)]
+
+
+def calibration_rules(spec: CalibrationFile) -> list[Problem]:
+    """Rules between tables: no parameter twice."""
+    paths = [p.path for p in spec.parameter]
+    return [
+        Problem(f"parameter[{i}].path", "names a parameter already given", p)
+        for i, p in enumerate(paths)
+        if paths.index(p) != i
+    ]

@@ -265,7 +265,10 @@ def _toml_value(v) -> str:
     raise TypeError(f"cannot write {v!r} to TOML")
 
 
-def _toml_tables(data: dict, name: str, lines: list, array: bool = False):
+def _toml_tables(data: dict, name: str, lines: list, array: bool = False, comments=None, where: str = ""):
+    """TOML lines of ``data`` under table ``name``; ``comments`` {dotted path with indices: text}
+    end the lines of those keys."""
+    comments = comments or {}
     scalars = {
         k: v
         for k, v in data.items()
@@ -274,14 +277,27 @@ def _toml_tables(data: dict, name: str, lines: list, array: bool = False):
     tables = {k: v for k, v in data.items() if k not in scalars}
     if name:
         lines.append(f"\n[[{name}]]" if array else f"\n[{name}]")
-    lines += [f"{k} = {_toml_value(v)}" for k, v in scalars.items()]
+    for k, v in scalars.items():
+        key = f"{where}.{k}" if where else k
+        lines.append(f"{k} = {_toml_value(v)}" + (f"  # {comments[key]}" if key in comments else ""))
     for k, v in tables.items():
         sub = f"{name}.{k}" if name else k
+        at = f"{where}.{k}" if where else k
         if isinstance(v, list):
-            for item in v:
-                _toml_tables(item, sub, lines, array=True)
+            for i, item in enumerate(v):
+                _toml_tables(item, sub, lines, True, comments, f"{at}[{i}]")
         else:
-            _toml_tables(v, sub, lines)
+            _toml_tables(v, sub, lines, False, comments, at)
+
+
+def toml_text(data: dict, header: list, comments=None) -> str:
+    """A vehicle file's text from its resolved data, with ``header`` comment lines and a comment
+    at the end of the lines named in ``comments``; it is checked to read back."""
+    lines = [f"# {h}" for h in header]
+    _toml_tables(data, "", lines, comments=comments)
+    text = "\n".join(lines) + "\n"
+    tomllib.loads(text)  # what is written must read back
+    return text
 
 
 def mount_table(mount, n_mounts: int) -> dict:
@@ -306,11 +322,5 @@ def write_vehicle_file(case: VehicleCase, path, mounts: dict, note: str) -> Path
             e["mount"] = mount_table(mounts[e["name"]], e["n_mounts"])
         if not e.get("alternatives"):
             e.pop("alternatives", None)
-    lines = [
-        f"# {note}",
-        f"# Written by carbody from {case.path}; the provenance of every other value is in that file.",
-    ]
-    _toml_tables(data, "", lines)
-    text = "\n".join(lines) + "\n"
-    tomllib.loads(text)  # what is written must read back
-    return write_text(Path(path), text)
+    header = [note, f"Written by carbody from {case.path}; the provenance of every other value is in that file."]
+    return write_text(Path(path), toml_text(data, header))

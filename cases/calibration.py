@@ -1,0 +1,437 @@
+"""Model updating: chosen parameters of a vehicle file fitted to target frequencies or a
+measured FRF (``carbody calibrate``).
+
+A calibration file names the starting vehicle, the free parameters (TOML paths of the vehicle
+file, with bounds) and the targets: FRF peaks of a configuration (no equipment, rigid or on its
+mounts; in-phase input unless a speed is given), carbody modes of the model in use, or a
+measured FRF (CSV: ``f_hz`` and ``abs`` or ``re``/``im``). The parameters are searched in log
+scale within their bounds by bounded least squares from the file's values and, while the targets
+are not met, from further log-uniform starts (seeded). The cost reuses the vehicle model and the reports' peak finder
+(grid, then a zoom around the peak and the parabola through it, :func:`coupling.model.frf.
+parabola_vertex`). The result says how well each target is met, and, from the Jacobian's
+singular values and the parameter correlations, which parameters the targets cannot pin.
+"""
+
+from __future__ import annotations
+
+import copy
+import re
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from coupling import Rigid, assemble, frequency_response
+from coupling.model.frf import local_extrema
+
+from .carbody_models import ModesRequest, compute_modes
+from .errors import InputError, Problem
+from .schema import CalibrationFile, VehicleFile, calibration_rules, validate, vehicle_rules
+from .vehicle_file import build_vehicle, read_toml, read_vehicle_file, resolve_input, station_points
+
+GRID_STEP_HZ = 0.01
+ZOOM_POINTS = 41
+#: A parameter direction whose singular value is below this fraction of the largest is not pinned.
+UNPINNED = 1e-6
+#: Costs (½ Σ r²) closer than this count as equal: the targets are met (residuals ~1e-8).
+EQUAL_COST = 1e-14
+
+
+def split_path(path: str) -> list:
+    """'equipment[0].mount.k_total_n_per_m' → ['equipment', 0, 'mount', 'k_total_n_per_m']."""
+    out = []
+    for part in path.split("."):
+        m = re.fullmatch(r"(\w+)((?:\[\d+\])*)", part)
+        if not m:
+            raise ValueError(f"{path!r} is not a TOML path")
+        out.append(m.group(1))
+        out += [int(i) for i in re.findall(r"\[(\d+)\]", m.group(2))]
+    return out
+
+
+def _get(data, parts):
+    for p in parts:
+        data = data[p]
+    return data
+
+
+def _set(data, parts, value):
+    for p in parts[:-1]:
+        data = data[p]
+    data[parts[-1]] = value
+
+
+def _read_measured(path: Path) -> tuple[np.ndarray, np.ndarray]:
+    """(f [Hz], |H|) of a measured FRF in CSV: columns f_hz and abs, or f_hz, re and im."""
+    import csv
+
+    try:
+        with open(path, newline="") as fh:
+            rows = list(csv.DictReader(fh))
+        f = np.array([float(r["f_hz"]) for r in rows])
+        mag = (
+            np.array([float(r["abs"]) for r in rows])
+            if rows and "abs" in rows[0]
+            else np.abs(np.array([complex(float(r["re"]), float(r["im"])) for r in rows]))
+        )
+    except (OSError, KeyError, ValueError) as exc:
+        raise InputError(
+            path,
+            [
+                Problem(
+                    "(file)", f"a measured FRF needs columns f_hz and abs (or re, im): {exc}", has_value=False
+                )
+            ],
+        ) from None
+    if f.size < 3 or np.any(np.diff(f) <= 0) or not np.all(np.isfinite(mag)) or np.any(mag <= 0):
+        raise InputError(
+            path,
+            [Problem("(file)", "frequencies must increase and |H| be positive and finite", has_value=False)],
+        )
+    return f, mag
+
+
+@dataclass(frozen=True)
+class CalibrationResult:
+    """A finished calibration.
+
+    Attributes
+    ----------
+    parameters : dict
+        ``{path: {"start", "fitted", "min", "max"}}``.
+    targets : list of dict
+        ``{"kind", "what", "target", "start", "achieved", "residual_rel"}`` per target (the FRF
+        kind reports the RMS of its log-magnitude residual).
+    singular_values : list of float
+        Of the Jacobian of the weighted residuals in log parameters, at the fit.
+    correlation : list of list
+        Parameter correlation matrix from (JᵀJ)⁺.
+    unpinned : list of str
+        Parameters the targets cannot pin (in a direction of a vanishing singular value).
+    evaluations : int
+    seconds : float
+    data : dict
+        The calibrated vehicle file's resolved data.
+    """
+
+    parameters: dict
+    targets: list
+    singular_values: list
+    correlation: list
+    unpinned: list
+    evaluations: int
+    seconds: float
+    data: dict
+
+    def to_dict(self) -> dict:
+        return {k: v for k, v in self.__dict__.items() if k != "data"}
+
+
+class Calibration:
+    """A calibration problem built once from its file, evaluated many times.
+
+    Parameters
+    ----------
+    path : path
+        The calibration file (TOML).
+    """
+
+    def __init__(self, path):
+        self.path = resolve_input(path, "calibrations", "calibration file")
+        self.spec = validate(CalibrationFile, read_toml(self.path), self.path, calibration_rules)
+        v = self.spec.calibration.vehicle
+        candidate = (self.path.parent / v).resolve()
+        self.vehicle_path, vspec = read_vehicle_file(candidate if candidate.is_file() else resolve_input(v))
+        self.data = vspec.model_dump(exclude_none=True)
+        self.name = vspec.case.name or self.vehicle_path.stem
+        problems, start = [], []
+        self.parts = []
+        for i, p in enumerate(self.spec.parameter):
+            where = f"parameter[{i}].path"
+            try:
+                parts = split_path(p.path)
+                value = _get(self.data, parts)
+            except (ValueError, KeyError, IndexError, TypeError):
+                problems.append(Problem(where, f"no such value in {self.vehicle_path.name}", p.path))
+                continue
+            if isinstance(value, bool) or not isinstance(value, int | float) or not value > 0:
+                problems.append(
+                    Problem(
+                        where, f"must name a positive number of the vehicle file, it holds {value!r}", p.path
+                    )
+                )
+                continue
+            if not p.min <= value <= p.max:
+                problems.append(
+                    Problem(
+                        where,
+                        f"its value {value:g} in the vehicle file lies outside [{p.min:g}, {p.max:g}]",
+                        p.path,
+                    )
+                )
+            self.parts.append(parts)
+            start.append(float(value))
+        self.measured = {}
+        for i, t in enumerate(self.spec.target):
+            if t.kind == "frf":
+                self.measured[i] = _read_measured((self.path.parent / t.path).resolve())
+            out = t.output or "carbody_centre"
+            names = [
+                "carbody_centre",
+                "over_bogie_1",
+                "over_bogie_2",
+                *(e["name"] for e in self.data.get("equipment", [])),
+            ]
+            if out not in names:
+                problems.append(Problem(f"target[{i}].output", f"unknown output; choose from {names}", out))
+        if problems:
+            raise InputError(self.path, problems)
+        self.start = np.array(start)
+        self.lo = np.log([p.min for p in self.spec.parameter])
+        self.hi = np.log([p.max for p in self.spec.parameter])
+        self.evaluations = 0
+
+    # --- one evaluation -----------------------------------------------------------------------
+
+    def data_at(self, values) -> dict:
+        """The vehicle file's data with the parameters set to ``values``."""
+        d = copy.deepcopy(self.data)
+        for parts, v in zip(self.parts, values, strict=True):
+            _set(d, parts, float(v))
+        return d
+
+    def vehicle_at(self, values):
+        """(VehicleFile, Vehicle) with the parameters at ``values`` (modes built afresh, not cached)."""
+        spec = validate(VehicleFile, self.data_at(values), self.vehicle_path, vehicle_rules)
+        req = ModesRequest.from_file(spec, self.vehicle_path)
+        basis, _ = compute_modes(spec, self.vehicle_path, req, station_points(spec), cache=False)
+        return spec, build_vehicle(spec, basis, self.name)
+
+    def achieved(self, values) -> list:
+        """What each target measures on the vehicle at ``values``: a frequency [Hz], or for a
+        measured FRF the model's |H| at the file's frequencies in the band."""
+        self.evaluations += 1
+        _, v = self.vehicle_at(values)
+        out = []
+        for i, t in enumerate(self.spec.target):
+            if t.kind == "mode":
+                labels = v.carbody.modes.labels
+                if t.label not in labels:
+                    raise ValueError(
+                        f"{self.path}: target[{i}].label = {t.label!r}: the carbody has {list(labels)}"
+                    )
+                out.append(float(v.carbody.modes.f_hz[labels.index(t.label)]))
+                continue
+            cfg = {"none": v.with_equipment(), "rigid": v.with_mount(Rigid())}.get(
+                t.equipment or "mounted", v
+            )
+            model = assemble(cfg)
+            speed = None if t.speed_kmh is None else t.speed_kmh / 3.6
+            output = t.output or "carbody_centre"
+            if t.kind == "frf":
+                f, _ = self.measured[i]
+                sel = (f >= t.band_hz[0]) & (f <= t.band_hz[1])
+                out.append(frequency_response(model, f[sel], speed_m_s=speed).magnitude(output))
+            else:
+                out.append(_peak_hz(model, output, t.band_hz, speed))
+        return out
+
+    def residuals(self, x) -> np.ndarray:
+        """Weighted relative residuals at log-parameters ``x``."""
+        res = []
+        for i, (t, a) in enumerate(zip(self.spec.target, self.achieved(np.exp(x)), strict=True)):
+            if t.kind == "frf":
+                f, mag = self.measured[i]
+                sel = (f >= t.band_hz[0]) & (f <= t.band_hz[1])
+                res.extend(t.weight * (np.log(a) - np.log(mag[sel])) / np.sqrt(np.count_nonzero(sel)))
+            else:
+                res.append(t.weight * (a / t.value_hz - 1.0))
+        return np.asarray(res)
+
+    # --- the fit ------------------------------------------------------------------------------
+
+    def fit(self) -> CalibrationResult:
+        """Bounded least squares from the file's values and further seeded starts."""
+        from scipy.optimize import least_squares
+
+        t0 = time.perf_counter()
+        self.evaluations = 0
+        rng = np.random.default_rng(self.spec.calibration.seed)
+        x_start = np.clip(np.log(self.start), self.lo, self.hi)
+        starts = [x_start] + [rng.uniform(self.lo, self.hi) for _ in range(self.spec.calibration.starts - 1)]
+        best = None
+        for x0 in starts:
+            r = least_squares(
+                self.residuals,
+                x0,
+                bounds=(self.lo, self.hi),
+                diff_step=1e-7,
+                xtol=1e-12,
+                ftol=1e-12,
+                gtol=1e-12,
+            )
+            # another start replaces the fit only when it is clearly better: where several
+            # parameter sets meet the targets, the one reached from the file's values is kept
+            if best is None or r.cost < best.cost - EQUAL_COST:
+                best = r
+            if best.cost <= EQUAL_COST:
+                break
+        return self._result(best, x_start, time.perf_counter() - t0)
+
+    def _result(self, r, x_start, seconds) -> CalibrationResult:
+        J = r.jac
+        s = np.linalg.svd(J, compute_uv=False) if J.size else np.zeros(0)
+        _, _, vt = np.linalg.svd(J)
+        weak = vt[s < UNPINNED * max(s.max(), 1e-300)] if s.size else np.zeros((0, J.shape[1]))
+        paths = [p.path for p in self.spec.parameter]
+        unpinned = [paths[j] for j in range(len(paths)) if weak.size and np.max(np.abs(weak[:, j])) > 0.1]
+        cov = np.linalg.pinv(J.T @ J)
+        d = np.sqrt(np.clip(np.diag(cov), 1e-300, None))
+        corr = cov / np.outer(d, d)
+        fitted = np.exp(r.x)
+        before, after = self.achieved(np.exp(x_start)), self.achieved(fitted)
+        targets = []
+        for i, (t, a0, a1) in enumerate(zip(self.spec.target, before, after, strict=True)):
+            if t.kind == "frf":
+                f, mag = self.measured[i]
+                sel = (f >= t.band_hz[0]) & (f <= t.band_hz[1])
+                rms0 = float(np.sqrt(np.mean((np.log(a0) - np.log(mag[sel])) ** 2)))
+                rms1 = float(np.sqrt(np.mean((np.log(a1) - np.log(mag[sel])) ** 2)))
+                targets.append(
+                    {
+                        "kind": "frf",
+                        "what": f"{t.output or 'carbody_centre'} |H| in {t.band_hz} Hz ({t.path})",
+                        "target": None,
+                        "start": rms0,
+                        "achieved": rms1,
+                        "residual_rel": rms1,
+                    }
+                )
+            else:
+                what = (
+                    t.label
+                    if t.kind == "mode"
+                    else f"{t.output or 'carbody_centre'} peak, equipment {t.equipment}, {t.band_hz} Hz"
+                    + ("" if t.speed_kmh is None else f", {t.speed_kmh:g} km/h")
+                )
+                targets.append(
+                    {
+                        "kind": t.kind,
+                        "what": what,
+                        "target": t.value_hz,
+                        "start": a0,
+                        "achieved": a1,
+                        "residual_rel": a1 / t.value_hz - 1,
+                    }
+                )
+        return CalibrationResult(
+            parameters={
+                p: {"start": float(s0), "fitted": float(v), "min": q.min, "max": q.max}
+                for p, s0, v, q in zip(paths, np.exp(x_start), fitted, self.spec.parameter, strict=True)
+            },
+            targets=targets,
+            singular_values=s.tolist(),
+            correlation=corr.tolist(),
+            unpinned=unpinned,
+            evaluations=self.evaluations,
+            seconds=seconds,
+            data=self.data_at(fitted),
+        )
+
+
+def _peak_hz(model, output: str, band, speed) -> float:
+    """Frequency [Hz] of the largest FRF peak in ``band``: a grid, then a zoom and a parabola."""
+    lo, hi = band
+    f = np.arange(lo, hi + GRID_STEP_HZ / 2, GRID_STEP_HZ)
+    frf = frequency_response(model, f, speed_m_s=speed)
+    mag = frf.magnitude(output)
+    peaks = local_extrema(f, mag, "max")
+    if not peaks:  # no peak in the band (a mode damped out of sight): the band's largest |H|
+        return float(f[int(np.argmax(mag))])
+    centre = max(peaks, key=lambda e: e.value).f_hz
+    fz = centre + GRID_STEP_HZ * np.linspace(-1.0, 1.0, ZOOM_POINTS)
+    zoom = frequency_response(model, fz, speed_m_s=speed).magnitude(output)
+    k = int(np.clip(np.argmax(zoom), 1, ZOOM_POINTS - 2))
+    from coupling.model.frf import parabola_vertex
+
+    return parabola_vertex(fz, zoom, k)[0]
+
+
+def write_outputs(cal: Calibration, result: CalibrationResult, out: Path) -> list[Path]:
+    """calibration.json, calibration.md, calibration.png and the calibrated vehicle.toml."""
+    from . import plots
+    from .output import write_json, write_text
+    from .vehicle_file import toml_text
+
+    out = Path(out)
+    note = f"[F] fitted by carbody calibrate ({cal.path.name})"
+    comments = {p: note for p in result.parameters}
+    header = [
+        f"{cal.name} calibrated by carbody from {cal.path.name}: the values marked [F] are fitted;",
+        f"the provenance of every other value is in {cal.vehicle_path}.",
+    ]
+    files = [
+        write_json(
+            out / "calibration.json",
+            {"calibration": str(cal.path), "vehicle": str(cal.vehicle_path), **result.to_dict()},
+        ),
+        write_text(out / "vehicle.toml", toml_text(result.data, header, comments)),
+        write_text(out / "calibration.md", report(cal, result)),
+    ]
+    from reduction.io import atomic_write
+
+    files.append(atomic_write(out / "calibration.png", lambda p: plots.calibration(result, p, cal.name)))
+    return files
+
+
+def report(cal: Calibration, result: CalibrationResult) -> str:
+    """The calibration in Markdown: parameters, targets before and after, what is not pinned."""
+    lines = [
+        f"# Calibration of `{cal.name}` — `{cal.path.name}`",
+        "",
+        f"{len(result.parameters)} parameters, {len(result.targets)} targets; {result.evaluations} model evaluations "
+        f"in {result.seconds:.2f} s (bounded least squares in log parameters, {cal.spec.calibration.starts} start(s)).",
+        "",
+        "| parameter | start | fitted | min | max |",
+        "|---|---|---|---|---|",
+    ]
+    for p, v in result.parameters.items():
+        lines.append(f"| `{p}` | {v['start']:.6g} | {v['fitted']:.6g} | {v['min']:.4g} | {v['max']:.4g} |")
+    lines += ["", "| target | value | at the start | fitted | residual |", "|---|---|---|---|---|"]
+    for t in result.targets:
+        if t["kind"] == "frf":
+            lines.append(
+                f"| {t['what']} | measured | RMS log error {t['start']:.4f} | {t['achieved']:.4f} | – |"
+            )
+        else:
+            lines.append(
+                f"| {t['what']} | {t['target']:g} Hz | {t['start']:.4f} Hz | {t['achieved']:.6f} Hz | {100 * t['residual_rel']:+.2e} % |"
+            )
+    sv = result.singular_values
+    lines += [
+        "",
+        "![targets before and after](calibration.png)",
+        "",
+        "Singular values of the Jacobian (weighted residuals per unit log parameter): "
+        + ", ".join(f"{x:.3g}" for x in sv)
+        + (f" (condition {sv[0] / sv[-1]:.3g})." if sv and sv[-1] > 0 else "."),
+    ]
+    if result.unpinned:
+        lines.append(
+            "The targets cannot pin: "
+            + ", ".join(f"`{p}`" for p in result.unpinned)
+            + " (a vanishing singular value); add a target that depends on them or fix them."
+        )
+    else:
+        lines.append("Every parameter is pinned by the targets (no vanishing singular value).")
+    paths = list(result.parameters)
+    strong = [
+        f"`{paths[i]}`–`{paths[j]}` {result.correlation[i][j]:+.3f}"
+        for i in range(len(paths))
+        for j in range(i + 1, len(paths))
+        if abs(result.correlation[i][j]) > 0.95
+    ]
+    lines.append("Strongly correlated pairs (|r| > 0.95): " + (", ".join(strong) if strong else "none") + ".")
+    lines.append("")
+    return "\n".join(lines)

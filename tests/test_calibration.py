@@ -1,0 +1,164 @@
+"""Model updating: the shipped sets come out of their calibration files, targets of every kind
+are met, parameters the targets cannot see are reported, bad files are refused."""
+
+import json
+from importlib import resources
+
+import numpy as np
+import pytest
+
+from cases.calibration import Calibration
+from cases.cli import main
+from cases.errors import InputError
+from cases.vehicle_file import load_vehicle
+
+FREE = {
+    "a": (
+        "carbody.mass_kg",
+        "carbody.bending_stiffness_n_m2",
+        "secondary.stiffness_n_per_m",
+        "equipment[0].mount.k_total_n_per_m",
+        "equipment[0].mount.c_total_ns_per_m",
+    ),
+    "b": (
+        "equipment[0].mass_kg",
+        "carbody.bending_stiffness_n_m2",
+        "secondary.stiffness_n_per_m",
+        "equipment[0].mount.k_total_n_per_m",
+        "equipment[0].mount.c_total_ns_per_m",
+    ),
+}
+SHIPPED = {
+    "a": {
+        "carbody.mass_kg": 21854.0,
+        "carbody.bending_stiffness_n_m2": 2.8525e9,
+        "secondary.stiffness_n_per_m": 8.590e5,
+        "equipment[0].mount.k_total_n_per_m": 1.139e7,
+        "equipment[0].mount.c_total_ns_per_m": 4.741e4,
+    },
+    "b": {
+        "equipment[0].mass_kg": 4776.0,
+        "carbody.bending_stiffness_n_m2": 4.4944e9,
+        "secondary.stiffness_n_per_m": 1.549e6,
+        "equipment[0].mount.k_total_n_per_m": 1.812e7,
+        "equipment[0].mount.c_total_ns_per_m": 7.174e4,
+    },
+}
+
+
+def _text(kind, name):
+    return (resources.files("cases") / kind / f"{name}.toml").read_text()
+
+
+@pytest.mark.parametrize("s", ["a", "b"])
+def test_the_shipped_sets_come_out_of_their_calibration_from_a_perturbed_start(tmp_path, s):
+    vehicle = _text("vehicles", f"paper_set_{s}")
+    for path, factor in zip(FREE[s], (1.3, 0.7, 1.3, 0.7, 1.3), strict=True):  # ±30 %
+        value, key = SHIPPED[s][path], path.rsplit(".", 1)[-1]
+        line = next(
+            ln
+            for ln in vehicle.splitlines()
+            if ln.startswith(key + " =") and float(ln.split("=")[1].split("#")[0]) == value
+        )
+        vehicle = vehicle.replace(line, f"{key} = {value * factor!r}", 1)
+    (tmp_path / "start.toml").write_text(vehicle)
+    cal = _text("calibrations", f"paper_set_{s}").replace(
+        f'vehicle = "paper_set_{s}"', 'vehicle = "start.toml"'
+    )
+    (tmp_path / "cal.toml").write_text(cal)
+    result = Calibration(tmp_path / "cal.toml").fit()
+    for path, value in SHIPPED[s].items():
+        assert result.parameters[path]["fitted"] == pytest.approx(value, rel=5e-4), path  # 4 digits
+        assert result.parameters[path]["start"] != pytest.approx(value, rel=0.2)
+    assert all(abs(t["residual_rel"]) < 1e-8 for t in result.targets)
+    assert result.unpinned == []
+
+
+def test_a_mode_target_gives_the_closed_form_stiffness(tmp_path):
+    # Euler-Bernoulli: f ∝ √EI, so EI = EI_0 (f_target / f_0)²
+    (tmp_path / "cal.toml").write_text(
+        '[calibration]\nvehicle = "paper_set_a"\n\n[[parameter]]\npath = "carbody.bending_stiffness_n_m2"\n'
+        'min = 1.0e9\nmax = 1.0e10\n\n[[target]]\nkind = "mode"\nlabel = "VERT-BEND-1"\nvalue_hz = 12.0\n'
+    )
+    f0 = load_vehicle("paper_set_a").vehicle.carbody.modes.f_hz[0]
+    r = Calibration(tmp_path / "cal.toml").fit()
+    assert r.parameters["carbody.bending_stiffness_n_m2"]["fitted"] == pytest.approx(
+        2.8525e9 * (12.0 / f0) ** 2, rel=1e-8
+    )
+
+
+def test_a_measured_frf_is_matched_and_an_invisible_parameter_is_reported(tmp_path):
+    # "measured": the shipped vehicle's in-phase carbody-centre FRF; the fit starts 20 % off
+    from coupling import assemble, frequency_response
+
+    f = np.linspace(4.0, 20.0, 321)
+    mag = frequency_response(assemble(load_vehicle("paper_set_a").vehicle), f).magnitude("carbody_centre")
+    (tmp_path / "measured.csv").write_text(
+        "f_hz,abs\n" + "\n".join(f"{a:.6f},{b:.10e}" for a, b in zip(f, mag, strict=True))
+    )
+    vehicle = _text("vehicles", "paper_set_a").replace(
+        "bending_stiffness_n_m2 = 2.8525e9", "bending_stiffness_n_m2 = 3.423e9"
+    )
+    (tmp_path / "v.toml").write_text(vehicle)
+    (tmp_path / "cal.toml").write_text(
+        '[calibration]\nvehicle = "v.toml"\n\n'
+        '[[parameter]]\npath = "carbody.bending_stiffness_n_m2"\nmin = 1.0e9\nmax = 1.0e10\n\n'
+        '[[parameter]]\npath = "paper.speed_kmh"\nmin = 100.0\nmax = 400.0\n\n'
+        '[[target]]\nkind = "frf"\npath = "measured.csv"\nband_hz = [4.0, 20.0]\n'
+    )
+    r = Calibration(tmp_path / "cal.toml").fit()
+    assert r.parameters["carbody.bending_stiffness_n_m2"]["fitted"] == pytest.approx(2.8525e9, rel=1e-6)
+    assert r.targets[0]["achieved"] < 1e-6 < r.targets[0]["start"]
+    assert r.unpinned == ["paper.speed_kmh"]  # the model does not depend on it
+
+
+def test_calibrate_writes_a_vehicle_that_loads_back_with_the_fit(tmp_path, capsys):
+    out = tmp_path / "c"
+    assert main(["calibrate", "paper_set_a", "--out", str(out)]) == 0
+    r = json.loads((out / "calibration.json").read_text())
+    assert set(r["parameters"]) == set(FREE["a"]) and len(r["targets"]) == 5
+    text = (out / "vehicle.toml").read_text()
+    assert text.count("# [F] fitted by carbody calibrate (paper_set_a.toml)") == 5
+    fitted = load_vehicle(out / "vehicle.toml")
+    assert fitted.vehicle.carbody.mass == pytest.approx(
+        r["parameters"]["carbody.mass_kg"]["fitted"], rel=1e-12
+    )
+    from cases.paper import fig2
+
+    peaks = fig2(fitted).peak_frequencies()
+    assert peaks["bending_rigid_hz"] == pytest.approx(9.5, rel=1e-5) and peaks[
+        "elastic_upper_hz"
+    ] == pytest.approx(12.3, rel=1e-5)
+    assert (out / "calibration.png").stat().st_size > 500 and "Every parameter is pinned" in (
+        out / "calibration.md"
+    ).read_text()
+
+
+BASE = '[calibration]\nvehicle = "paper_set_a"\n\n[[parameter]]\npath = "carbody.mass_kg"\nmin = 1.0e4\nmax = 5.0e4\n\n[[target]]\nkind = "mode"\nlabel = "VERT-BEND-1"\nvalue_hz = 10.3\n'
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "pattern"),
+    [
+        (
+            'path = "carbody.mass_kg"',
+            'path = "carbody.mass_kgs"',
+            r"parameter\[0\].path = 'carbody.mass_kgs': no such value",
+        ),
+        ('path = "carbody.mass_kg"', 'path = "carbody.modes.source"', r"must name a positive number"),
+        ("max = 5.0e4", "max = 2.0e4", r"lies outside \[10000, 20000\]"),
+        ("min = 1.0e4", "min = 6.0e4", r"min = 60000.0 must be below max"),
+        ('kind = "mode"', 'kind = "frf_peak"', r"kind = 'frf_peak' needs equipment, band_hz"),
+        ("value_hz = 10.3", "value_hz = 10.3\nspeed_kmh = 300.0", r"speed_kmh is not used by kind = 'mode'"),
+        ("[calibration]", "[calibraton]", r"calibraton: unknown table; did you mean `calibration`"),
+        ("value_hz = 10.3", "value_hz = -1.0", r"target\[0\].value_hz = -1.0 Hz"),
+    ],
+)
+def test_bad_calibration_files_are_refused(tmp_path, capsys, old, new, pattern):
+    p = tmp_path / "cal.toml"
+    assert old in BASE
+    p.write_text(BASE.replace(old, new, 1))
+    with pytest.raises(InputError, match=pattern):
+        Calibration(p)
+    assert main(["calibrate", str(p), "--out", str(tmp_path / "o")]) == 2
+    assert "Traceback" not in capsys.readouterr().err and not (tmp_path / "o").exists()
