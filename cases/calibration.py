@@ -32,8 +32,11 @@ from .vehicle_file import build_vehicle, read_toml, read_vehicle_file, resolve_i
 
 GRID_STEP_HZ = 0.01
 ZOOM_POINTS = 41
-#: A parameter direction whose singular value is below this fraction of the largest is not pinned.
+#: A parameter direction is not pinned when its singular value is below ``UNPINNED`` times the
+#: largest, or below ``UNPINNED_ABS`` (a 1 % change of the parameters moves the weighted
+#: relative residuals by less than 1e-5: no target can be met to better than that by them).
 UNPINNED = 1e-6
+UNPINNED_ABS = 1e-3
 #: Costs (½ Σ r²) closer than this count as equal: the targets are met (residuals ~1e-8).
 EQUAL_COST = 1e-14
 
@@ -283,7 +286,7 @@ class Calibration:
         J = r.jac
         s = np.linalg.svd(J, compute_uv=False) if J.size else np.zeros(0)
         _, _, vt = np.linalg.svd(J)
-        weak = vt[s < UNPINNED * max(s.max(), 1e-300)] if s.size else np.zeros((0, J.shape[1]))
+        weak = vt[(s < UNPINNED * s.max()) | (s < UNPINNED_ABS)] if s.size else np.zeros((0, J.shape[1]))
         paths = [p.path for p in self.spec.parameter]
         unpinned = [paths[j] for j in range(len(paths)) if weak.size and np.max(np.abs(weak[:, j])) > 0.1]
         cov = np.linalg.pinv(J.T @ J)

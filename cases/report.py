@@ -46,6 +46,15 @@ def paper_report(summary: dict, cases: dict) -> str:
     v = summary["speed_kmh"]
     lines += [
         "",
+        "**Agreement by construction.** These five frequencies are the fitting targets of the shipped",
+        "parameter sets, not a check of the model: `carbody calibrate paper_set_a` (and `_b`) fits the",
+        "parameters tagged [F] in the vehicle files (set A: carbody mass, bending stiffness EI,",
+        "secondary stiffness, mount k and c; set B: equipment mass in place of the carbody mass) to",
+        "them, from `cases/calibrations/`. What is not a fit: the 300 km/h minima at the geometric",
+        "filter frequencies (Table 2 below), the absorber tables against the closed forms, the damped",
+        "modes, the time domain against the PSD method, and the comparisons with independent",
+        "implementations in the test suite.",
+        "",
         f"## Table 2 — geometric filtering frequencies at {v:g} km/h",
         "",
         "The paper's Table 2 values were lost; these follow from its formulas with the case's",

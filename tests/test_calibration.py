@@ -162,3 +162,19 @@ def test_bad_calibration_files_are_refused(tmp_path, capsys, old, new, pattern):
         Calibration(p)
     assert main(["calibrate", str(p), "--out", str(tmp_path / "o")]) == 2
     assert "Traceback" not in capsys.readouterr().err and not (tmp_path / "o").exists()
+
+
+def test_a_parameter_the_model_cannot_feel_is_reported_not_fitted(tmp_path, capsys):
+    # thin walls: I and the shear area both grow nearly as t, and E = EI / I keeps EI, so the
+    # Timoshenko beam's bending frequency hardly depends on the wall thickness (1e-5 per unit log t)
+    (tmp_path / "v.toml").write_text(
+        _text("vehicles", "paper_set_a").replace('source = "eb"', 'source = "timoshenko"')
+    )
+    (tmp_path / "cal.toml").write_text(
+        '[calibration]\nvehicle = "v.toml"\n\n[[parameter]]\npath = "carbody.section.wall_thickness_m"\n'
+        'min = 0.02\nmax = 0.3\n\n[[target]]\nkind = "mode"\nlabel = "VERT-BEND-1"\nvalue_hz = 9.5\n'
+    )
+    assert main(["calibrate", str(tmp_path / "cal.toml"), "--out", str(tmp_path / "o")]) == 0
+    assert "not pinned by the targets: carbody.section.wall_thickness_m" in capsys.readouterr().out
+    r = json.loads((tmp_path / "o" / "calibration.json").read_text())
+    assert r["targets"][0]["achieved"] == pytest.approx(8.8625, rel=1e-4)  # unreachable: said so

@@ -309,3 +309,4 @@ def test_paper_reports_the_carbody_models_and_the_mode_count(paper_out):
     assert (paper_out / "carbody_models.png").stat().st_size > 500
     text = (paper_out / "report.md").read_text()
     assert "## Carbody model" in text and "How many carbody modes" in text
+    assert "Agreement by construction" in text and "cases/calibrations/" in text
