@@ -21,6 +21,8 @@ import time
 from dataclasses import dataclass, replace
 from pathlib import Path
 
+import numpy as np
+
 from fem import Beam, assemble_beam, assemble_timoshenko, timoshenko_uniform
 from fem.sections import box_section, car_section
 from fem.shell import ShellCarbody, Wall, assemble_shell
@@ -29,6 +31,8 @@ from reduction.cache import ModalCache
 from reduction.shell_modes import shell_modal_basis, solve_shell
 
 MODELS = ("analytical", "eb", "timoshenko", "shell")
+#: The bending stiffness [N m²] at which FE modes are solved (and cached), then scaled to the file's.
+EI_REF = 1.0e9
 DEFAULT_ELEMENTS = 32  # beam elements when the file names none
 DEFAULT_MESH_SIZE_M = 0.625  # shell element size when the file names none
 #: Modes computed when only a frequency limit is given (beams) and elastic shell modes solved.
@@ -197,15 +201,19 @@ def compute_modes(spec, path, req: ModesRequest, points: dict, *, cache: bool = 
         info.update(dofs=0, file_report=report)
     else:
         offsets = lateral_offsets(spec) if req.source == "shell" else {}
+        # every FE stiffness is proportional to E = EI / I_section and the mass does not change
+        # with EI: the modes are solved at a reference EI and their frequencies scaled by
+        # √(EI / EI_ref), exactly, so a new EI never needs a new solution (cache, calibration)
+        ref = spec.model_copy(update={"carbody": cb.model_copy(update={"bending_stiffness_n_m2": EI_REF})})
         params = {
-            "carbody": cb.model_dump(mode="json", exclude={"modes"}),
+            "carbody": ref.carbody.model_dump(mode="json", exclude={"modes"}),
             "request": {k: v for k, v in req.__dict__.items() if k not in ("path", "file_options")},
             "points": points,
             "offsets": offsets,
         }
 
         def build():
-            return _fe_modes(spec, path, req, points, offsets, info)
+            return _fe_modes(ref, path, req, points, offsets, info)
 
         if cache and req.mesh_file is None:
             store = ModalCache(cache_folder())
@@ -213,6 +221,8 @@ def compute_modes(spec, path, req: ModesRequest, points: dict, *, cache: bool = 
             info["cached"] = store.hits > 0
         else:
             basis = build()
+        scale = float(np.sqrt(EI / EI_REF))
+        basis = replace(basis, f_hz=basis.f_hz * scale, source={**basis.source, "frequency_scale": scale})
         info["dofs"] = int(basis.source.get("n_dofs", 0))
     basis = _keep(basis, req, where)
     info["seconds"] = 0.0 if info["cached"] else time.perf_counter() - t0

@@ -109,14 +109,43 @@ def test_fe_modes_come_from_the_cache_when_nothing_changed(tmp_path, monkeypatch
     assert not first.modes_info["cached"] and again.modes_info["cached"]
     assert len(list((tmp_path / "cache").glob("*.npz"))) == 1
     assert np.array_equal(first.vehicle.carbody.modes.shapes, again.vehicle.carbody.modes.shapes)
-    edited = _file(
-        tmp_path, VEHICLE.replace("bending_stiffness_n_m2 = 2.8525e9", "bending_stiffness_n_m2 = 3.0e9")
+    # a new EI scales the cached solution (exactly, see the next test); a new mass solves again
+    stiffer = _file(
+        tmp_path,
+        VEHICLE.replace("bending_stiffness_n_m2 = 2.8525e9", "bending_stiffness_n_m2 = 3.0e9"),
+        "s.toml",
     )
-    other = load_vehicle(edited, carbody_model="timoshenko")
+    assert load_vehicle(stiffer, carbody_model="timoshenko").modes_info["cached"]
+    heavier = _file(tmp_path, VEHICLE.replace("mass_kg = 21854.0", "mass_kg = 25000.0"), "h.toml")
+    other = load_vehicle(heavier, carbody_model="timoshenko")
     assert (
         not other.modes_info["cached"]
-        and other.vehicle.carbody.modes.f_hz[0] > first.vehicle.carbody.modes.f_hz[0]
+        and other.vehicle.carbody.modes.f_hz[0] < first.vehicle.carbody.modes.f_hz[0]
     )
+    assert len(list((tmp_path / "cache").glob("*.npz"))) == 2
+
+
+@pytest.mark.parametrize("source", ["timoshenko", "shell"])
+def test_a_new_bending_stiffness_scales_the_fe_modes_exactly(tmp_path, source):
+    from cases.carbody_models import shell_carbody, timoshenko_beam
+    from fem import assemble_timoshenko
+    from fem.shell import assemble_shell
+    from reduction import beam_modal_basis
+    from reduction.shell_modes import solve_shell
+
+    p = _file(
+        tmp_path, VEHICLE.replace("bending_stiffness_n_m2 = 2.8525e9", "bending_stiffness_n_m2 = 5.705e9")
+    )
+    case = load_vehicle(p, carbody_model=source)
+    # solved directly at the doubled EI, without the scaling
+    if source == "timoshenko":
+        f = beam_modal_basis(assemble_timoshenko(timoshenko_beam(case.spec), 32), 1).f_hz[0]
+    else:
+        sm = solve_shell(assemble_shell(shell_carbody(case.spec), 0.625), 20)
+        f = sm.identification.f_hz[sm.identification.vert_bend_1]
+    assert case.vehicle.carbody.modes.f_hz[0] == pytest.approx(f, rel=1e-9)
+    base = load_vehicle("paper_set_a", carbody_model=source).vehicle.carbody.modes.f_hz[0]
+    assert case.vehicle.carbody.modes.f_hz[0] / base == pytest.approx(np.sqrt(2.0), rel=1e-9)
 
 
 # --- modal files made elsewhere -------------------------------------------------------------------
