@@ -4,7 +4,7 @@ measured FRF (``carbody calibrate``).
 A calibration file names the starting vehicle, the free parameters (TOML paths of the vehicle
 file, with bounds) and the targets: FRF peaks of a configuration (no equipment, rigid or on its
 mounts; in-phase input unless a speed is given), carbody modes of the model in use, or a
-measured FRF (CSV: ``f_hz`` and ``abs`` or ``re``/``im``). The parameters are searched in log
+measured FRF (CSV: ``f_hz`` and ``abs`` or ``re``/``im``; or UFF dataset 58). The parameters are searched in log
 scale within their bounds by bounded least squares from the file's values and, while the targets
 are not met, from further log-uniform starts (seeded). The cost reuses the vehicle model and the reports' peak finder
 (grid, then a zoom around the peak and the parabola through it, :func:`coupling.model.frf.
@@ -66,9 +66,12 @@ def _set(data, parts, value):
 
 
 def _read_measured(path: Path) -> tuple[np.ndarray, np.ndarray]:
-    """(f [Hz], |H|) of a measured FRF in CSV: columns f_hz and abs, or f_hz, re and im."""
+    """(f [Hz], |H|) of a measured FRF: CSV (columns f_hz and abs, or f_hz, re and im) or UFF
+    with one function dataset 58 (abscissa in Hz, ordinate as written)."""
     import csv
 
+    if path.suffix.lower() in (".uff", ".unv"):
+        return _read_uff58(path)
     try:
         with open(path, newline="") as fh:
             rows = list(csv.DictReader(fh))
@@ -92,6 +95,26 @@ def _read_measured(path: Path) -> tuple[np.ndarray, np.ndarray]:
             path,
             [Problem("(file)", "frequencies must increase and |H| be positive and finite", has_value=False)],
         )
+    return f, mag
+
+
+def _read_uff58(path: Path) -> tuple[np.ndarray, np.ndarray]:
+    import pyuff
+
+    def refuse(what):
+        return InputError(path, [Problem("(file)", what, has_value=False)])
+
+    try:
+        sets = pyuff.UFF(str(path)).read_sets()
+    except Exception as exc:  # pyuff raises bare Exceptions on malformed files
+        raise refuse(f"not a readable UFF file ({exc})") from None
+    sets = [s for s in (sets if isinstance(sets, list) else [sets]) if s.get("type") == 58]
+    if len(sets) != 1:
+        raise refuse(f"holds {len(sets)} function datasets (58); a measured FRF is one")
+    f = np.asarray(sets[0]["x"], dtype=float)
+    mag = np.abs(np.asarray(sets[0]["data"]))
+    if f.size < 3 or np.any(np.diff(f) <= 0) or not np.all(np.isfinite(mag)) or np.any(mag <= 0):
+        raise refuse("frequencies must increase and |H| be positive and finite")
     return f, mag
 
 

@@ -178,3 +178,45 @@ def test_a_parameter_the_model_cannot_feel_is_reported_not_fitted(tmp_path, caps
     assert "not pinned by the targets: carbody.section.wall_thickness_m" in capsys.readouterr().out
     r = json.loads((tmp_path / "o" / "calibration.json").read_text())
     assert r["targets"][0]["achieved"] == pytest.approx(8.8625, rel=1e-4)  # unreachable: said so
+
+
+def test_a_measured_frf_in_uff_58_is_matched(tmp_path):
+    import pyuff
+
+    from coupling import assemble, frequency_response
+
+    f = np.linspace(4.0, 20.0, 321)
+    h = frequency_response(assemble(load_vehicle("paper_set_a").vehicle), f)["carbody_centre"]
+    uff = pyuff.UFF(str(tmp_path / "measured.uff"))
+    uff.write_sets(
+        {
+            "type": 58,
+            "binary": 0,
+            "id1": "carbody centre",
+            "func_type": 4,
+            "rsp_node": 1,
+            "rsp_dir": 3,
+            "ref_node": 1,
+            "ref_dir": 3,
+            "rsp_ent_name": "carbody",
+            "ref_ent_name": "track",
+            "abscissa_spacing": 1,
+            "abscissa_spec_data_type": 18,
+            "ordinate_spec_data_type": 12,
+            "orddenom_spec_data_type": 13,
+            "data": h,
+            "x": f,
+        },
+        mode="add",
+    )
+    vehicle = _text("vehicles", "paper_set_a").replace(
+        "bending_stiffness_n_m2 = 2.8525e9", "bending_stiffness_n_m2 = 2.2e9"
+    )
+    (tmp_path / "v.toml").write_text(vehicle)
+    (tmp_path / "cal.toml").write_text(
+        '[calibration]\nvehicle = "v.toml"\n\n[[parameter]]\npath = "carbody.bending_stiffness_n_m2"\n'
+        'min = 1.0e9\nmax = 1.0e10\n\n[[target]]\nkind = "frf"\npath = "measured.uff"\nband_hz = [6.0, 16.0]\n'
+    )
+    r = Calibration(tmp_path / "cal.toml").fit()
+    # UFF keeps about 6 significant digits
+    assert r.parameters["carbody.bending_stiffness_n_m2"]["fitted"] == pytest.approx(2.8525e9, rel=1e-4)
