@@ -24,6 +24,7 @@ import numpy as np
 
 from coupling import Rigid, assemble, frequency_response
 from coupling.model.frf import local_extrema
+from reduction.cache import MemoryCache
 
 from .carbody_models import ModesRequest, compute_modes
 from .errors import InputError, Problem
@@ -217,6 +218,8 @@ class Calibration:
         self.lo = np.log([p.min for p in self.spec.parameter])
         self.hi = np.log([p.max for p in self.spec.parameter])
         self.evaluations = 0
+        # FE modes of this calibration, in memory: a change of EI alone rescales a kept solution
+        self.modes_cache = MemoryCache()
 
     # --- one evaluation -----------------------------------------------------------------------
 
@@ -228,10 +231,11 @@ class Calibration:
         return d
 
     def vehicle_at(self, values):
-        """(VehicleFile, Vehicle) with the parameters at ``values`` (modes built afresh, not cached)."""
+        """(VehicleFile, Vehicle) with the parameters at ``values`` (FE modes through the
+        calibration's memory cache, not the cache folder)."""
         spec = validate(VehicleFile, self.data_at(values), self.vehicle_path, vehicle_rules)
         req = ModesRequest.from_file(spec, self.vehicle_path)
-        basis, _ = compute_modes(spec, self.vehicle_path, req, station_points(spec), cache=False)
+        basis, _ = compute_modes(spec, self.vehicle_path, req, station_points(spec), cache=self.modes_cache)
         return spec, build_vehicle(spec, basis, self.name)
 
     def achieved(self, values) -> list:

@@ -175,8 +175,11 @@ def _beam_count(req: ModesRequest) -> int:
     return BEAM_MODES_FOR_LIMIT if req.max_frequency_hz is not None else req.n_modes
 
 
-def compute_modes(spec, path, req: ModesRequest, points: dict, *, cache: bool = True):
+def compute_modes(spec, path, req: ModesRequest, points: dict, *, cache=True):
     """The carbody modes ``req`` asks for, sampled at ``points`` (named ξ [m]); (basis, info).
+
+    ``cache``: True for the modal cache folder, False for none, or any object with the
+    :class:`reduction.cache.ModalCache` interface (e.g. a ``MemoryCache``).
 
     ``info``: ``dofs``, ``seconds`` (build and solve, 0 from the cache), ``cached``, and for the
     shell ``identification``, ``shell_modes`` and ``shell_model`` (when computed here), for a
@@ -215,10 +218,11 @@ def compute_modes(spec, path, req: ModesRequest, points: dict, *, cache: bool = 
         def build():
             return _fe_modes(ref, path, req, points, offsets, info)
 
-        if cache and req.mesh_file is None:
-            store = ModalCache(cache_folder())
+        if cache is not False and req.mesh_file is None:
+            store = ModalCache(cache_folder()) if cache is True else cache
+            hits = store.hits
             basis = store.get(params, build)
-            info["cached"] = store.hits > 0
+            info["cached"] = store.hits > hits
         else:
             basis = build()
         scale = float(np.sqrt(EI / EI_REF))

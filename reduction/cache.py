@@ -62,3 +62,33 @@ class ModalCache:
         basis = replace(basis, source={**basis.source, "cache_params": params})
         save_modal_basis(basis, p)
         return basis
+
+
+class MemoryCache:
+    """The same interface as :class:`ModalCache`, held in memory (a calibration's many
+    evaluations reuse a solution without writing one file per evaluation).
+
+    Parameters
+    ----------
+    size : int
+        Entries kept (the oldest is dropped first).
+    """
+
+    def __init__(self, size: int = 64):
+        self.size = int(size)
+        self.hits = 0
+        self.misses = 0
+        self._store = {}
+
+    def get(self, params: dict, compute) -> ModalBasis:
+        """The basis computed before for ``params``, or ``compute()`` kept under their key."""
+        key = cache_key(params)
+        if key in self._store:
+            self.hits += 1
+            return self._store[key]
+        self.misses += 1
+        basis = compute()
+        self._store[key] = basis
+        while len(self._store) > self.size:
+            self._store.pop(next(iter(self._store)))
+        return basis

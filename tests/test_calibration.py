@@ -220,3 +220,34 @@ def test_a_measured_frf_in_uff_58_is_matched(tmp_path):
     r = Calibration(tmp_path / "cal.toml").fit()
     # UFF keeps about 6 significant digits
     assert r.parameters["carbody.bending_stiffness_n_m2"]["fitted"] == pytest.approx(2.8525e9, rel=1e-4)
+
+
+def test_a_shell_carbody_is_calibrated_to_two_of_its_modes(tmp_path):
+    # targets made by the shell itself at EI = 3.0e9 N m² and a wall bending factor of 6; the fit
+    # starts from the file's 2.8525e9 and 10 (a coarse mesh keeps the test short)
+    shell = (
+        _text("vehicles", "paper_set_a")
+        .replace('source = "eb"', 'source = "shell"\nmesh_size_m = 1.25')
+        .replace("n_modes = 1 ", "n_modes = 2 ")
+        .replace("n_elements = 32", "# n_elements = 32")
+    )
+    (tmp_path / "v.toml").write_text(shell)
+    truth = shell.replace("bending_stiffness_n_m2 = 2.8525e9", "bending_stiffness_n_m2 = 3.0e9").replace(
+        "wall_bending_factor = 10.0", "wall_bending_factor = 6.0"
+    )
+    (tmp_path / "truth.toml").write_text(truth)
+    f = load_vehicle(tmp_path / "truth.toml").vehicle.carbody.modes.f_hz
+    (tmp_path / "cal.toml").write_text(
+        '[calibration]\nvehicle = "v.toml"\nstarts = 1\n\n'
+        '[[parameter]]\npath = "carbody.bending_stiffness_n_m2"\nmin = 1.0e9\nmax = 1.0e10\n\n'
+        '[[parameter]]\npath = "carbody.section.wall_bending_factor"\nmin = 1.0\nmax = 30.0\n\n'
+        f'[[target]]\nkind = "mode"\nlabel = "VERT-BEND-1"\nvalue_hz = {float(f[0])!r}\n\n'
+        f'[[target]]\nkind = "mode"\nlabel = "VERT-BEND-2"\nvalue_hz = {float(f[1])!r}\n'
+    )
+    cal = Calibration(tmp_path / "cal.toml")
+    r = cal.fit()
+    # the EI steps of the search rescale a kept shell solution instead of solving again
+    assert cal.modes_cache.hits >= cal.modes_cache.misses / 2
+    assert r.parameters["carbody.bending_stiffness_n_m2"]["fitted"] == pytest.approx(3.0e9, rel=1e-5)
+    assert r.parameters["carbody.section.wall_bending_factor"]["fitted"] == pytest.approx(6.0, rel=1e-4)
+    assert r.unpinned == []
