@@ -50,7 +50,7 @@ def _flatten(data, prefix=""):
 
 
 def check(path) -> tuple[str, list[str]]:
-    """(kind, lines) of a valid file: 'vehicle' or 'study', and one line per resolved value.
+    """(kind, lines) of a valid file: 'vehicle', 'study' or 'calibration', and one line per resolved value.
 
     Raises
     ------
@@ -62,13 +62,25 @@ def check(path) -> tuple[str, list[str]]:
 
     p = Path(path)
     if not p.is_file():
-        # a shipped name: a vehicle case or a study
-        try:
-            p = resolve_input(path, "vehicles")
-        except FileNotFoundError:
-            p = resolve_input(path, "studies", "study file")
+        # a shipped name: a vehicle case, a study or a calibration
+        for folder in ("vehicles", "studies", "calibrations"):
+            try:
+                p = resolve_input(path, folder)
+                break
+            except FileNotFoundError:
+                if folder == "calibrations":
+                    raise
     raw = read_toml(p)
-    if "study" in raw:
+    if "calibration" in raw:
+        from .calibration import Calibration
+
+        kind = "calibration"
+        cal = Calibration(p)
+        values = cal.spec.model_dump(exclude_none=True)
+        extra = [
+            f"{len(cal.spec.parameter)} parameters, {len(cal.spec.target)} targets; vehicle {cal.vehicle_path}"
+        ]
+    elif "study" in raw:
         kind = "study"
         study = load_study(p)
         from .schema import StudyFile

@@ -251,3 +251,13 @@ def test_a_shell_carbody_is_calibrated_to_two_of_its_modes(tmp_path):
     assert r.parameters["carbody.bending_stiffness_n_m2"]["fitted"] == pytest.approx(3.0e9, rel=1e-5)
     assert r.parameters["carbody.section.wall_bending_factor"]["fitted"] == pytest.approx(6.0, rel=1e-4)
     assert r.unpinned == []
+
+
+def test_check_validates_a_calibration_file(tmp_path, capsys):
+    assert main(["check", str(resources.files("cases") / "calibrations" / "paper_set_b.toml")]) == 0
+    out = capsys.readouterr().out
+    assert "a valid calibration file" in out and "5 parameters, 5 targets" in out
+    p = tmp_path / "c.toml"
+    p.write_text(BASE.replace('label = "VERT-BEND-1"', 'lable = "VERT-BEND-1"'))
+    assert main(["check", str(p)]) == 2
+    assert "target[0].lable" in capsys.readouterr().err
