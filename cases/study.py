@@ -207,32 +207,15 @@ def _vehicle_case(vehicle: str, fingerprint: str, carbody_model=None, modes_file
 
 
 def _fe_modes(case, n_elements: int, n_modes: int, cache_dir):
-    """Hermite FE modes of the case's uniform carbody beam, through the modal cache."""
-    from fem import Beam, assemble_beam
-    from reduction import beam_modal_basis
+    """Hermite FE modes of the case's carbody beam (the one carbody builder), cached in the
+    study's ``modal_cache/`` folder."""
     from reduction.cache import ModalCache
 
-    cb = case.spec.carbody
-    L, m, EI = cb.length_m, cb.mass_kg, cb.bending_stiffness_n_m2
-    zeta = cb.structural_damping_ratio
-    lb = case.spec.bogie.half_distance_m
-    params = {
-        "model": "euler-bernoulli-fe",
-        "length_m": L,
-        "mass_per_length_kg_m": m / L,
-        "bending_stiffness_n_m2": EI,
-        "damping_ratio": zeta,
-        "n_elements": int(n_elements),
-        "n_modes": int(n_modes),
-        "points": {"carbody_centre": 0.0, "secondary_1": lb, "secondary_2": -lb},
-    }
-    cache = ModalCache(cache_dir)
+    from .carbody_models import ModesRequest, compute_modes
+    from .vehicle_file import station_points
 
-    def compute():
-        model = assemble_beam(Beam.uniform(L, EI, m / L), int(n_elements))
-        return beam_modal_basis(model, int(n_modes), points=params["points"], damping_ratio=zeta)
-
-    return cache.get(params, compute)
+    req = ModesRequest("eb", n_modes=int(n_modes), n_elements=int(n_elements))
+    return compute_modes(case.spec, case.path, req, station_points(case.spec), cache=ModalCache(cache_dir))[0]
 
 
 def _vehicle_for(study: Study, params: dict, cache_dir):
