@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from coupling import Rigid, assemble, frequency_response
-from coupling.model.frf import local_extrema
+from coupling.model.frf import local_extrema, parabola_vertex
 from reduction.cache import MemoryCache
 
 from .carbody_models import ModesRequest, compute_modes
@@ -383,8 +383,6 @@ def _peak_hz(model, output: str, band, speed) -> float:
     fz = centre + GRID_STEP_HZ * np.linspace(-1.0, 1.0, ZOOM_POINTS)
     zoom = frequency_response(model, fz, speed_m_s=speed).magnitude(output)
     k = int(np.clip(np.argmax(zoom), 1, ZOOM_POINTS - 2))
-    from coupling.model.frf import parabola_vertex
-
     return parabola_vertex(fz, zoom, k)[0]
 
 

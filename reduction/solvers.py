@@ -38,6 +38,13 @@ class SuperLUFactor:
         return self._lu.solve(np.asarray(b, dtype=float))
 
 
+def _upper(A) -> sp.csr_matrix:
+    """The upper triangle of ``A`` in CSR with sorted indices (what PARDISO's mtype 2 reads)."""
+    up = sp.triu(sp.csr_matrix(A), format="csr")
+    up.sort_indices()
+    return up
+
+
 class PardisoFactor:
     """MKL PARDISO Cholesky-type factorisation of a symmetric positive definite sparse matrix.
 
@@ -53,8 +60,7 @@ class PardisoFactor:
         from pypardiso import PyPardisoSolver
 
         self._ps = PyPardisoSolver(mtype=2)  # real symmetric positive definite
-        up = sp.triu(sp.csr_matrix(A), format="csr")
-        up.sort_indices()
+        up = _upper(A)
         self.n = up.shape[0]
         self._data = np.ascontiguousarray(up.data, dtype=np.float64)
         self._ia = (up.indptr + 1).astype(np.int32)
@@ -126,8 +132,7 @@ class PardisoPublicFactor:
         self._ps = PyPardisoSolver(mtype=2)
         for i, v in ((2, 2), (8, 0), (10, 8)):  # METIS, no refinement, pivot perturbation 1e-8
             self._ps.set_iparm(i, v)
-        self._A = sp.triu(sp.csr_matrix(A), format="csr")
-        self._A.sort_indices()
+        self._A = _upper(A)
         self._ps.factorize(self._A)
 
     def solve(self, b):
