@@ -212,6 +212,7 @@ def _cmd_design_band(args) -> int:
             band["_design"].mounts,
             f"{case.name} with the mounts of 'carbody design --method band' ({settings.objective}, "
             f"{settings.speeds_kmh[0]:g}-{settings.speeds_kmh[-1]:g} km/h, {settings.track}{', robust' if settings.robust else ''}) [D]",
+            force=args.force,
         )
     for line in console_lines(case.name, band):
         print(line)
@@ -230,6 +231,13 @@ def _cmd_design(args) -> int:
     from .vehicle_file import describe_carbody_model, speed_m_s
 
     _check_design_options(args)
+    if args.force and not args.write_vehicle:
+        raise ValueError("--force: used only with --write-vehicle")
+    if args.write_vehicle:  # refused before the design runs, not after
+        from .toml_edit import check_target
+        from .vehicle_file import resolve
+
+        check_target(args.write_vehicle, resolve(args.vehicle), args.force)
     if args.method == "band":
         return _cmd_design_band(args)
     args.write_scheme = args.write_scheme or "three_element"
@@ -274,6 +282,7 @@ def _cmd_design(args) -> int:
             {name: mount},
             f"{case.name} with the {args.write_scheme} mounts of equipment {name!r} designed by "
             f"'carbody design --method {args.method}{' --refined' if args.refined else ''}' [D]",
+            force=args.force,
         )
     print(
         f"{case.name}, equipment {name!r}: mu_e = {mr.mu_e:.4f}, mu' = {mr.mu_refined:.4f}, f_r = {mr.omega_r / 2 / np.pi:.3f} Hz"
@@ -575,8 +584,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--write-vehicle",
         default=None,
         metavar="FILE",
-        help="write the vehicle file with the designed mounts",
+        help="write the vehicle file with the designed mounts (never the input file)",
     )
+    pd.add_argument("--force", action="store_true", help="let --write-vehicle replace an existing file")
     single.add_argument(
         "--write-scheme",
         default=None,
@@ -662,8 +672,16 @@ def main(argv=None) -> int:
         args = build_parser().parse_args(argv)
     except SystemExit as exc:  # argparse has printed its usage message (code 2) or the help (0)
         return int(exc.code or 0)
+    import warnings
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        print(f"carbody {args.command}: warning: {message}", file=sys.stderr)
+
+    warnings.showwarning = show
     try:
-        return args.func(args)
+        code = args.func(args)
+        sys.stdout.flush()  # a closed pipe shows here, not at interpreter exit
+        return code
     except USER_ERRORS as exc:
         if args.debug:
             raise
@@ -673,6 +691,11 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print(f"carbody {args.command}: interrupted; earlier outputs were left as they were", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # the reader of the output went away (e.g. `| head`): stop quietly
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
     except Exception as exc:  # a failure of the run itself, not of the input
         if args.debug:
             raise

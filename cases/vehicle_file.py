@@ -318,23 +318,26 @@ def mount_table(mount, n_mounts: int) -> dict:
     return {"type": kind, **{k: v for k, v in values.items() if "_per_mount_" in k}}
 
 
-def write_vehicle_file(case: VehicleCase, path, mounts: dict, note: str) -> Path:
+def write_vehicle_file(case: VehicleCase, path, mounts: dict, note: str, *, force: bool = False) -> Path:
     """Write ``case``'s vehicle file with the mounts ``{equipment name: mount}`` replaced.
 
-    The mounts are written per mount (``k_per_mount_n_per_m``, ...); every other value is the
-    resolved value of the original file. ``note`` (e.g. how the mounts were designed) heads the
-    file beside the name of the original, which keeps the provenance of the other values.
+    The original text is kept, comments and provenance tags included; only the designed units'
+    mount tables are replaced (per-mount values, ``k_per_mount_n_per_m``, ...), each tagged with
+    ``note``. The input file itself is never overwritten, nor any other existing file unless
+    ``force``.
     """
     from .output import write_text
+    from .toml_edit import check_target, edited_text
 
-    data = case.spec.model_dump(exclude_none=True)
-    for e in data["equipment"]:
-        if e["name"] in mounts:
-            e["mount"] = mount_table(mounts[e["name"]], e["n_mounts"])
-        if not e.get("alternatives"):
-            e.pop("alternatives", None)
-    header = [
-        note,
-        f"Written by carbody from {case.path}; the provenance of every other value is in that file.",
-    ]
-    return write_text(Path(path), toml_text(data, header))
+    path = check_target(path, case.path, force)
+    names = [e.name for e in case.spec.equipment]
+    tag = "[D] designed by carbody (see the first line)"
+    changes = {
+        ("equipment", names.index(name), "mount"): (
+            mount_table(m, case.spec.equipment[names.index(name)].n_mounts),
+            tag,
+        )
+        for name, m in mounts.items()
+    }
+    header = [note, f"Written by carbody from {case.path}; every other value as there, with its provenance."]
+    return write_text(path, edited_text(case.path, changes, header))

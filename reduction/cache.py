@@ -11,12 +11,17 @@ from __future__ import annotations
 
 import hashlib
 import json
+import warnings
 from pathlib import Path
 
 from .basis import ModalBasis
 from .io import load_modal_basis, save_modal_basis
 
 CACHE_VERSION = 1
+
+
+class CacheWarning(UserWarning):
+    """A modal cache entry was damaged and is computed again."""
 
 
 def cache_key(params: dict) -> str:
@@ -38,6 +43,7 @@ class ModalCache:
         self.folder = Path(folder)
         self.hits = 0
         self.misses = 0
+        self.damaged = 0
 
     def path(self, params: dict) -> Path:
         return self.folder / f"{cache_key(params)}.npz"
@@ -48,8 +54,15 @@ class ModalCache:
         if p.is_file():
             try:
                 basis = load_modal_basis(p)
-            except (ValueError, OSError, KeyError):
-                basis = None  # unreadable entry: recompute and overwrite
+            except (ValueError, OSError) as exc:  # damaged or truncated: named, removed, recomputed
+                warnings.warn(
+                    f"modal cache entry {p} is unreadable ({exc}); it is removed and computed again",
+                    CacheWarning,
+                    stacklevel=2,
+                )
+                p.unlink(missing_ok=True)
+                self.damaged += 1
+                basis = None
             if basis is not None and basis.source.get("cache_params") == json.loads(
                 json.dumps(params, default=float)
             ):

@@ -48,8 +48,26 @@ def atomic_write(path: Path, write) -> Path:
     return path
 
 
+ARRAYS = ("f_hz", "xi", "shapes", "slopes", "modal_mass", "damping_ratio")
+
+
+def _checksum(arrays: dict) -> str:
+    """SHA-256 over the arrays' dtypes, shapes and bytes (in a fixed order)."""
+    import hashlib
+
+    h = hashlib.sha256()
+    for name in ARRAYS:
+        if name in arrays:
+            a = np.ascontiguousarray(arrays[name])
+            h.update(f"{name}:{a.dtype.str}:{a.shape};".encode())
+            h.update(a.tobytes())
+    return h.hexdigest()
+
+
 def save_modal_basis(basis: ModalBasis, path) -> Path:
-    """Write ``basis`` to ``path`` (.npz). Returns the path."""
+    """Write ``basis`` to ``path`` (.npz). Returns the path.
+
+    The header holds a SHA-256 of the arrays, so that a damaged file is found on reading."""
     header = {
         "format": FORMAT,
         "version": VERSION,
@@ -66,10 +84,11 @@ def save_modal_basis(basis: ModalBasis, path) -> Path:
         "shapes": basis.shapes,
         "modal_mass": basis.modal_mass,
         "damping_ratio": basis.damping_ratio,
-        "header": np.array(json.dumps(header)),
     }
     if basis.slopes is not None:
         arrays["slopes"] = basis.slopes
+    header["checksum_sha256"] = _checksum(arrays)
+    arrays["header"] = np.array(json.dumps(header))
 
     def write(tmp):
         with open(tmp, "wb") as fh:
@@ -79,31 +98,61 @@ def save_modal_basis(basis: ModalBasis, path) -> Path:
 
 
 def load_modal_basis(path) -> ModalBasis:
-    """Read a basis written by :func:`save_modal_basis` from ``path``."""
+    """Read a basis written by :func:`save_modal_basis` from ``path``.
+
+    A file that is not a carbody modal-data file, is truncated or damaged (its arrays no longer
+    match the header's checksum), or holds values no basis can have, is refused with a
+    ``ValueError`` naming the file and what is wrong."""
+    import zipfile
+
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"modal-data file {path} does not exist")
-    with np.load(path, allow_pickle=False) as data:
-        if "header" not in data:
-            raise ValueError(f"{path} is not a carbody modal-data file (no header)")
-        header = json.loads(str(data["header"]))
-        if header.get("format") != FORMAT:
-            raise ValueError(f"{path} has format {header.get('format')!r}, expected {FORMAT!r}")
-        if header.get("version", 0) > VERSION:
-            raise ValueError(f"{path} has version {header['version']}, newer than {VERSION}")
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            if not hasattr(data, "files"):
+                raise ValueError("a single array, not an archive")
+            if "header" not in data:
+                raise ValueError(f"{path} is not a carbody modal-data file (no header)")
+            header = json.loads(str(data["header"]))
+            arrays = {name: data[name] for name in ARRAYS if name in data}
+    except (zipfile.BadZipFile, EOFError, OSError, ValueError, KeyError, UnicodeDecodeError) as exc:
+        if str(path) in str(exc):
+            raise
+        # np.load takes what is not an archive for a pickle: say what the file is not
+        what = "not an NPZ archive" if "pickle" in str(exc) else str(exc)
+        raise ValueError(f"{path}: not a readable modal-data file, damaged or truncated ({what})") from None
+    if not isinstance(header, dict) or header.get("format") != FORMAT:
+        what = header.get("format") if isinstance(header, dict) else None
+        raise ValueError(f"{path} has format {what!r}, expected {FORMAT!r}")
+    if header.get("version", 0) > VERSION:
+        raise ValueError(f"{path} has version {header['version']}, newer than {VERSION}")
+    missing = [n for n in ARRAYS if n != "slopes" and n not in arrays]
+    if missing:
+        raise ValueError(f"{path}: the modal-data file has no {', '.join(missing)} array")
+    if "checksum_sha256" in header and header["checksum_sha256"] != _checksum(arrays):
+        raise ValueError(f"{path}: damaged modal-data file (its arrays do not match the header's checksum)")
+    for name, a in arrays.items():
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"{path}: {name} holds non-finite values (NaN or infinity)")
+    try:
         return ModalBasis(
-            f_hz=data["f_hz"],
-            xi=data["xi"],
-            shapes=data["shapes"],
-            slopes=data["slopes"] if "slopes" in data else None,
-            modal_mass=data["modal_mass"],
-            damping_ratio=data["damping_ratio"],
+            f_hz=arrays["f_hz"],
+            xi=arrays["xi"],
+            shapes=arrays["shapes"],
+            slopes=arrays.get("slopes"),
+            modal_mass=arrays["modal_mass"],
+            damping_ratio=arrays["damping_ratio"],
             labels=tuple(header["labels"]),
             length=float(header["length"]),
             points=header["points"],
             source=header["source"],
             point_values=header.get("point_values", {}),
         )
+    except (KeyError, TypeError) as exc:
+        raise ValueError(f"{path}: the modal-data file's header lacks or mangles {exc}") from None
+    except ValueError as exc:
+        raise ValueError(f"{path}: {exc}") from None
 
 
 def export_vtu(basis: ModalBasis, path) -> Path:
