@@ -73,7 +73,8 @@ def _beams():
     for model in ("eb", "timoshenko"):
         for n in (16, 64):
             t = best_time(
-                lambda model=model, n=n: carbody_modes(case, model, n_modes=4, n_elements=n), repeat=5
+                lambda model=model, n=n: carbody_modes(case.spec, case.path, model, n_modes=4, n_elements=n),
+                repeat=5,
             )
             out[f"{model}_{n}"] = {"seconds": t, "met": bool(t < 0.010)}
     return out

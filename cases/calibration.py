@@ -4,12 +4,19 @@ measured FRF (``carbody calibrate``).
 A calibration file names the starting vehicle, the free parameters (TOML paths of the vehicle
 file, with bounds) and the targets: FRF peaks of a configuration (no equipment, rigid or on its
 mounts; in-phase input unless a speed is given), carbody modes of the model in use, or a
-measured FRF (CSV: ``f_hz`` and ``abs`` or ``re``/``im``; or UFF dataset 58). The parameters are searched in log
-scale within their bounds by bounded least squares from the file's values and, while the targets
-are not met, from further log-uniform starts (seeded). The cost reuses the vehicle model and the reports' peak finder
-(grid, then a zoom around the peak and the parabola through it, :func:`coupling.model.frf.
-parabola_vertex`). The result says how well each target is met, and, from the Jacobian's
-singular values and the parameter correlations, which parameters the targets cannot pin.
+measured FRF (CSV: ``f_hz`` and ``abs`` or ``re``/``im``; or UFF dataset 58). The parameters are
+searched in log scale within their bounds: bounded least squares from the file's values; while
+the targets are not met, a global stage (a seeded Latin hypercube over the bounds) and further
+local fits from its best samples, up to ``starts`` local fits in all. The cost reuses the vehicle
+model and the reports' peak finder (grid, then a zoom around the peak and the parabola through
+it, :func:`coupling.model.frf.parabola_vertex`).
+
+The result says whether the targets are met (every frequency target within ``tolerance``,
+relative; an FRF target within its own ``tolerance`` where it gives one): a fit that does not meet
+them is a failure, said first and with a non-zero exit by the command. It also says which
+parameters end at a bound and, from the Jacobian's singular values and the parameter
+correlations, which the targets cannot pin (any number of targets, fewer than the parameters
+included).
 """
 
 from __future__ import annotations
@@ -17,7 +24,7 @@ from __future__ import annotations
 import copy
 import re
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -126,10 +133,11 @@ class CalibrationResult:
     Attributes
     ----------
     parameters : dict
-        ``{path: {"start", "fitted", "min", "max"}}``.
+        ``{path: {"start", "fitted", "min", "max", "at_bound"}}``; ``start`` is the file's value.
     targets : list of dict
-        ``{"kind", "what", "target", "start", "achieved", "residual_rel"}`` per target (the FRF
-        kind reports the RMS of its log-magnitude residual).
+        ``{"kind", "what", "target", "start", "achieved", "residual_rel", "tolerance", "met"}``
+        per target (the FRF kind reports the RMS of its log-magnitude residual; ``met`` is None
+        for an FRF target without a tolerance).
     singular_values : list of float
         Of the Jacobian of the weighted residuals in log parameters, at the fit.
     correlation : list of list
@@ -140,6 +148,14 @@ class CalibrationResult:
     seconds : float
     data : dict
         The calibrated vehicle file's resolved data.
+    met : bool
+        Whether every judged target is met.
+    at_bound : list of str
+        Parameters that end at one of their bounds.
+    local_fits : int
+        Local least-squares fits run.
+    global_stage : dict or None
+        ``samples`` and ``best_cost`` of the global stage, None where it did not run.
     """
 
     parameters: dict
@@ -150,6 +166,10 @@ class CalibrationResult:
     evaluations: int
     seconds: float
     data: dict
+    met: bool = True
+    at_bound: list = field(default_factory=list)
+    local_fits: int = 1
+    global_stage: dict | None = None
 
     def to_dict(self) -> dict:
         return {k: v for k, v in self.__dict__.items() if k != "data"}
@@ -281,84 +301,141 @@ class Calibration:
 
     # --- the fit ------------------------------------------------------------------------------
 
-    def fit(self) -> CalibrationResult:
-        """Bounded least squares from the file's values and further seeded starts."""
-        from scipy.optimize import least_squares
-
+    def fit(self, progress: bool = False) -> CalibrationResult:
+        """Local least squares from the file's values; while the targets are not met, the global
+        stage and local fits from its best samples (``starts`` local fits at most)."""
         t0 = time.perf_counter()
         self.evaluations = 0
-        rng = np.random.default_rng(self.spec.calibration.seed)
-        x_start = np.clip(np.log(self.start), self.lo, self.hi)
-        starts = [x_start] + [rng.uniform(self.lo, self.hi) for _ in range(self.spec.calibration.starts - 1)]
-        best = None
-        for x0 in starts:
-            r = least_squares(
-                self.residuals,
-                x0,
-                bounds=(self.lo, self.hi),
-                diff_step=1e-7,
-                xtol=1e-12,
-                ftol=1e-12,
-                gtol=1e-12,
-            )
-            # another start replaces the fit only when it is clearly better: where several
-            # parameter sets meet the targets, the one reached from the file's values is kept
-            if best is None or r.cost < best.cost - EQUAL_COST:
-                best = r
-            if best.cost <= EQUAL_COST:
-                break
-        return self._result(best, x_start, time.perf_counter() - t0)
+        x_file = np.log(self.start)
+        best = self._local(x_file)
+        fits, global_stage = 1, None
+        meta = self.spec.calibration
+        n_samples = 10 * self.start.size if meta.global_samples is None else meta.global_samples
+        if not self._met(best) and meta.starts > 1 and n_samples > 0:
+            samples, costs = self._global(n_samples, meta.seed, progress)
+            global_stage = {"samples": int(n_samples), "best_cost": float(np.min(costs))}
+            for i in np.argsort(costs, kind="stable")[: meta.starts - 1]:
+                r = self._local(samples[i])
+                fits += 1
+                # another start replaces the fit only when it is clearly better: where several
+                # parameter sets meet the targets, the one reached from the file's values is kept
+                if r.cost < best.cost - EQUAL_COST:
+                    best = r
+                if self._met(best):
+                    break
+        return self._result(best, time.perf_counter() - t0, fits, global_stage)
 
-    def _result(self, r, x_start, seconds) -> CalibrationResult:
-        J = r.jac
-        s = np.linalg.svd(J, compute_uv=False) if J.size else np.zeros(0)
-        _, _, vt = np.linalg.svd(J)
-        weak = vt[(s < UNPINNED * s.max()) | (s < UNPINNED_ABS)] if s.size else np.zeros((0, J.shape[1]))
+    def _local(self, x0):
+        from scipy.optimize import least_squares
+
+        x0 = np.clip(x0, self.lo, self.hi)  # log() of a bound may round just outside it
+        return least_squares(
+            self.residuals, x0, bounds=(self.lo, self.hi), diff_step=1e-7, xtol=1e-12, ftol=1e-12, gtol=1e-12
+        )
+
+    def _global(self, n: int, seed: int, progress: bool):
+        """Latin-hypercube samples of the log bounds and their costs (inf where the vehicle
+        cannot be built or a target not evaluated there)."""
+        from scipy.stats import qmc
+        from tqdm import tqdm
+
+        samples = qmc.scale(qmc.LatinHypercube(d=self.start.size, seed=seed).random(n), self.lo, self.hi)
+        costs = np.full(n, np.inf)
+        for i in tqdm(range(n), desc="global stage", leave=False, disable=not progress):
+            try:
+                costs[i] = 0.5 * float(np.sum(self.residuals(samples[i]) ** 2))
+            except (ValueError, InputError):
+                pass  # e.g. a mode that this sample's carbody does not show
+        return samples, costs
+
+    def _judged(self, residuals_by_target) -> list:
+        """Per target: met (True/False), or None for an FRF target without a tolerance."""
+        tol = self.spec.calibration.tolerance
+        out = []
+        for t, r in zip(self.spec.target, residuals_by_target, strict=True):
+            limit = t.tolerance if t.kind == "frf" else tol
+            out.append(None if limit is None else bool(abs(r) <= limit))
+        return out
+
+    def _per_target(self, x) -> list:
+        """Each target's measure at log-parameters ``x``: the relative frequency error, or an FRF
+        target's RMS error of ln|H|."""
+        out = []
+        for i, (t, a) in enumerate(zip(self.spec.target, self.achieved(np.exp(x)), strict=True)):
+            if t.kind == "frf":
+                mag = self.measured[i][1][self._band(i)]
+                out.append(float(np.sqrt(np.mean((np.log(a) - np.log(mag)) ** 2))))
+            else:
+                out.append(a / t.value_hz - 1.0)
+        return out
+
+    def _band(self, i):
+        f = self.measured[i][0]
+        lo, hi = self.spec.target[i].band_hz
+        return (f >= lo) & (f <= hi)
+
+    def _met(self, r) -> bool:
+        """Whether the search may stop at ``r``: every judged target met, and an FRF target
+        without a tolerance matched exactly (else a further start may match it better)."""
+        judged = self._judged(self._per_target(r.x))
+        if any(m is False for m in judged):
+            return False
+        return all(m is True for m in judged) or r.cost <= EQUAL_COST
+
+    def _pinning(self, r) -> tuple[np.ndarray, list, list]:
+        """(singular values, parameters at a bound, parameters the targets cannot pin)."""
         paths = [p.path for p in self.spec.parameter]
-        unpinned = [paths[j] for j in range(len(paths)) if weak.size and np.max(np.abs(weak[:, j])) > 0.1]
+        J = r.jac
+        at_bound = [paths[j] for j in range(len(paths)) if r.active_mask[j] != 0]
+        s = np.linalg.svd(J, compute_uv=False) if J.size else np.zeros(0)
+        free = [j for j in range(len(paths)) if r.active_mask[j] == 0]
+        unpinned = []
+        if free:
+            Jf = J[:, free]
+            _, sf, vt = np.linalg.svd(Jf)  # vt is (n_free, n_free) for any number of targets
+            sf = np.r_[sf, np.zeros(len(free) - sf.size)]  # fewer targets than parameters
+            top = sf.max() if sf.size else 0.0
+            weak = vt[(sf < UNPINNED * top) | (sf < UNPINNED_ABS)]
+            unpinned = [
+                paths[free[j]] for j in range(len(free)) if weak.size and np.max(np.abs(weak[:, j])) > 0.1
+            ]
+        return s, at_bound, unpinned
+
+    def _result(self, r, seconds, fits, global_stage) -> CalibrationResult:
+        s, at_bound, unpinned = self._pinning(r)
+        J = r.jac
         cov = np.linalg.pinv(J.T @ J)
         d = np.sqrt(np.clip(np.diag(cov), 1e-300, None))
         corr = cov / np.outer(d, d)
         fitted = np.exp(r.x)
-        before, after = self.achieved(np.exp(x_start)), self.achieved(fitted)
+        x_file = np.log(self.start)
+        before, after = self.achieved(self.start), self.achieved(fitted)
+        measure0, measure1 = self._per_target(x_file), self._per_target(r.x)
+        judged = self._judged(measure1)
         targets = []
-        for i, (t, a0, a1) in enumerate(zip(self.spec.target, before, after, strict=True)):
-            if t.kind == "frf":
-                f, mag = self.measured[i]
-                sel = (f >= t.band_hz[0]) & (f <= t.band_hz[1])
-                rms0 = float(np.sqrt(np.mean((np.log(a0) - np.log(mag[sel])) ** 2)))
-                rms1 = float(np.sqrt(np.mean((np.log(a1) - np.log(mag[sel])) ** 2)))
-                targets.append(
-                    {
-                        "kind": "frf",
-                        "what": f"{t.output or 'carbody_centre'} |H| in {t.band_hz} Hz ({t.path})",
-                        "target": None,
-                        "start": rms0,
-                        "achieved": rms1,
-                        "residual_rel": rms1,
-                    }
-                )
-            else:
-                what = (
-                    t.label
-                    if t.kind == "mode"
-                    else f"{t.output or 'carbody_centre'} peak, equipment {t.equipment}, {t.band_hz} Hz"
-                    + ("" if t.speed_kmh is None else f", {t.speed_kmh:g} km/h")
-                )
-                targets.append(
-                    {
-                        "kind": t.kind,
-                        "what": what,
-                        "target": t.value_hz,
-                        "start": a0,
-                        "achieved": a1,
-                        "residual_rel": a1 / t.value_hz - 1,
-                    }
-                )
+        for i, t in enumerate(self.spec.target):
+            row = {
+                "kind": t.kind,
+                "what": self._what(i),
+                "target": None if t.kind == "frf" else t.value_hz,
+                "start": measure0[i] if t.kind == "frf" else before[i],
+                "achieved": measure1[i] if t.kind == "frf" else after[i],
+                "residual_rel": measure1[i],
+                "tolerance": t.tolerance if t.kind == "frf" else self.spec.calibration.tolerance,
+                "met": judged[i],
+            }
+            targets.append(row)
+        paths = [p.path for p in self.spec.parameter]
         return CalibrationResult(
             parameters={
-                p: {"start": float(s0), "fitted": float(v), "min": q.min, "max": q.max}
-                for p, s0, v, q in zip(paths, np.exp(x_start), fitted, self.spec.parameter, strict=True)
+                p: {
+                    "start": float(s0),
+                    "fitted": float(v),
+                    "min": q.min,
+                    "max": q.max,
+                    "at_bound": p in at_bound,
+                }
+                for p, s0, v, q in zip(paths, self.start, fitted, self.spec.parameter, strict=True)
             },
             targets=targets,
             singular_values=s.tolist(),
@@ -367,6 +444,20 @@ class Calibration:
             evaluations=self.evaluations,
             seconds=seconds,
             data=self.data_at(fitted),
+            met=all(m is not False for m in judged),
+            at_bound=at_bound,
+            local_fits=fits,
+            global_stage=global_stage,
+        )
+
+    def _what(self, i: int) -> str:
+        t = self.spec.target[i]
+        if t.kind == "frf":
+            return f"{t.output or 'carbody_centre'} |H| in {t.band_hz} Hz ({t.path})"
+        if t.kind == "mode":
+            return t.label
+        return f"{t.output or 'carbody_centre'} peak, equipment {t.equipment}, {t.band_hz} Hz" + (
+            "" if t.speed_kmh is None else f", {t.speed_kmh:g} km/h"
         )
 
 
@@ -377,8 +468,12 @@ def _peak_hz(model, output: str, band, speed) -> float:
     frf = frequency_response(model, f, speed_m_s=speed)
     mag = frf.magnitude(output)
     peaks = local_extrema(f, mag, "max")
-    if not peaks:  # no peak in the band (a mode damped out of sight): the band's largest |H|
-        return float(f[int(np.argmax(mag))])
+    if not peaks:
+        # no peak in the band (a mode damped out of sight): the |H|⁴-weighted mean frequency of
+        # the band, which moves smoothly with the parameters (the band's largest |H| sits at an
+        # edge whatever they do, a plateau on which a local fit stops)
+        w = mag**4
+        return float(np.sum(f * w) / np.sum(w))
     centre = max(peaks, key=lambda e: e.value).f_hz
     fz = centre + GRID_STEP_HZ * np.linspace(-1.0, 1.0, ZOOM_POINTS)
     zoom = frequency_response(model, fz, speed_m_s=speed).magnitude(output)
@@ -387,54 +482,87 @@ def _peak_hz(model, output: str, band, speed) -> float:
 
 
 def write_outputs(cal: Calibration, result: CalibrationResult, out: Path) -> list[Path]:
-    """calibration.json, calibration.md, calibration.png and the calibrated vehicle.toml."""
+    """calibration.json, calibration.md, calibration.png and the fitted vehicle.toml: the
+    original vehicle file with its comments, the fitted values replaced and tagged [F] where the
+    targets are met, [X] (a best fit, not a calibration) where they are not."""
+    from reduction.io import atomic_write
+
     from . import plots
     from .output import write_json, write_text
-    from .vehicle_file import toml_text
+    from .toml_edit import edited_text
 
     out = Path(out)
-    note = f"[F] fitted by carbody calibrate ({cal.path.name})"
-    comments = {p: note for p in result.parameters}
-    header = [
-        f"{cal.name} calibrated by carbody from {cal.path.name}: the values marked [F] are fitted;",
-        f"the provenance of every other value is in {cal.vehicle_path}.",
-    ]
+    if result.met:
+        tag = f"[F] fitted by carbody calibrate ({cal.path.name})"
+        header = [f"{cal.name} calibrated by carbody from {cal.path.name}: the values marked [F] are fitted."]
+    else:
+        tag = f"[X] best fit of carbody calibrate ({cal.path.name}), targets NOT met: not a calibration"
+        header = [
+            f"{cal.name}: the best fit carbody calibrate found for {cal.path.name} does NOT meet its targets;",
+            "the values marked [X] are that fit, not a calibration.",
+        ]
+    header.append(f"Every other value as in {cal.vehicle_path}, with its provenance.")
+    changes = {
+        tuple(parts): (float(result.parameters[p]["fitted"]), tag)
+        for parts, p in zip(cal.parts, result.parameters, strict=True)
+    }
     files = [
         write_json(
             out / "calibration.json",
             {"calibration": str(cal.path), "vehicle": str(cal.vehicle_path), **result.to_dict()},
         ),
-        write_text(out / "vehicle.toml", toml_text(result.data, header, comments)),
+        write_text(out / "vehicle.toml", edited_text(cal.vehicle_path, changes, header)),
         write_text(out / "calibration.md", report(cal, result)),
     ]
-    from reduction.io import atomic_write
-
     files.append(atomic_write(out / "calibration.png", lambda p: plots.calibration(result, p, cal.name)))
     return files
 
 
+def verdict(cal: Calibration, result: CalibrationResult) -> str:
+    """One line: whether the targets are met, and which are not."""
+    if result.met:
+        return f"targets met (frequency targets within {cal.spec.calibration.tolerance:g} relative)"
+    missed = [t["what"] for t in result.targets if t["met"] is False]
+    return (
+        f"targets not met: {len(missed)} of {len(result.targets)} outside their tolerance ("
+        + "; ".join(missed)
+        + "); the best fit is written, tagged [X], not as a calibration"
+    )
+
+
 def report(cal: Calibration, result: CalibrationResult) -> str:
     """The calibration in Markdown: parameters, targets before and after, what is not pinned."""
+    g = result.global_stage
+    search = f"{result.local_fits} local fit(s)" + (
+        "" if g is None else f" after a global stage of {g['samples']} Latin-hypercube samples"
+    )
     lines = [
         f"# Calibration of `{cal.name}` — `{cal.path.name}`",
         "",
-        f"{len(result.parameters)} parameters, {len(result.targets)} targets; {result.evaluations} model evaluations "
-        f"in {result.seconds:.2f} s (bounded least squares in log parameters, {cal.spec.calibration.starts} start(s)).",
+        f"**{verdict(cal, result)}.**",
         "",
-        "| parameter | start | fitted | min | max |",
-        "|---|---|---|---|---|",
+        f"{len(result.parameters)} parameters, {len(result.targets)} targets; {result.evaluations} model evaluations "
+        f"in {result.seconds:.2f} s (bounded least squares in log parameters: {search}).",
+        "",
+        "| parameter | start (file) | fitted | min | max | |",
+        "|---|---|---|---|---|---|",
     ]
     for p, v in result.parameters.items():
-        lines.append(f"| `{p}` | {v['start']:.6g} | {v['fitted']:.6g} | {v['min']:.4g} | {v['max']:.4g} |")
-    lines += ["", "| target | value | at the start | fitted | residual |", "|---|---|---|---|---|"]
+        note = "at its bound" if v.get("at_bound") else ""
+        lines.append(
+            f"| `{p}` | {v['start']:.6g} | {v['fitted']:.6g} | {v['min']:.4g} | {v['max']:.4g} | {note} |"
+        )
+    lines += ["", "| target | value | at the start | fitted | residual | met |", "|---|---|---|---|---|---|"]
+    mark = {True: "yes", False: "**no**", None: "not judged (no tolerance)"}
     for t in result.targets:
         if t["kind"] == "frf":
             lines.append(
-                f"| {t['what']} | measured | RMS log error {t['start']:.4f} | {t['achieved']:.4f} | – |"
+                f"| {t['what']} | measured | RMS log error {t['start']:.4f} | {t['achieved']:.4f} | – | {mark[t['met']]} |"
             )
         else:
             lines.append(
-                f"| {t['what']} | {t['target']:g} Hz | {t['start']:.4f} Hz | {t['achieved']:.6f} Hz | {100 * t['residual_rel']:+.2e} % |"
+                f"| {t['what']} | {t['target']:g} Hz | {t['start']:.4f} Hz | {t['achieved']:.6f} Hz | "
+                f"{100 * t['residual_rel']:+.2e} % | {mark[t['met']]} |"
             )
     sv = result.singular_values
     lines += [
@@ -445,13 +573,19 @@ def report(cal: Calibration, result: CalibrationResult) -> str:
         + ", ".join(f"{x:.3g}" for x in sv)
         + (f" (condition {sv[0] / sv[-1]:.3g})." if sv and sv[-1] > 0 else "."),
     ]
+    if result.at_bound:
+        lines.append(
+            "At a bound: "
+            + ", ".join(f"`{p}`" for p in result.at_bound)
+            + " (the fit would go beyond it; widen the bounds or check the targets)."
+        )
     if result.unpinned:
         lines.append(
             "The targets cannot pin: "
             + ", ".join(f"`{p}`" for p in result.unpinned)
             + " (a vanishing singular value); add a target that depends on them or fix them."
         )
-    else:
+    elif not result.at_bound:
         lines.append("Every parameter is pinned by the targets (no vanishing singular value).")
     paths = list(result.parameters)
     strong = [

@@ -246,7 +246,8 @@ def _keep(basis: ModalBasis, req: ModesRequest, where: str) -> ModalBasis:
     else:
         if basis.n_modes < req.n_modes:
             raise ValueError(
-                f"{where}: n_modes = {req.n_modes} but the model shows only {basis.n_modes} vertical modes"
+                f"{where}: n_modes = {req.n_modes} but the model shows only {basis.n_modes} vertical modes "
+                f"({', '.join(f'{lab} {f:.3f} Hz' for lab, f in zip(basis.labels, basis.f_hz, strict=True))})"
             )
         idx = list(range(req.n_modes))
     return basis.select(idx) if len(idx) < basis.n_modes else basis
@@ -256,7 +257,7 @@ def _beam_count(req: ModesRequest) -> int:
     return BEAM_MODES_FOR_LIMIT if req.max_frequency_hz is not None else req.n_modes
 
 
-def compute_modes(spec, path, req: ModesRequest, points: dict, *, cache=True):
+def compute_modes(spec, path, req: ModesRequest, points: dict, *, cache=True, where=None):
     """The carbody modes ``req`` asks for, sampled at ``points`` (named ξ [m]); (basis, info).
 
     ``cache``: True for the modal cache folder, False for none, or any object with the
@@ -264,11 +265,12 @@ def compute_modes(spec, path, req: ModesRequest, points: dict, *, cache=True):
 
     ``info``: ``dofs``, ``seconds`` (build and solve, 0 from the cache), ``cached``, and for the
     shell ``identification``, ``shell_modes`` and ``shell_model`` (when computed here), for a
-    file ``file_report``.
+    file ``file_report``. ``where`` names what asked for the mode count in a refusal (default:
+    the file's ``carbody.modes``).
     """
     cb = spec.carbody
     L, EI, zeta = cb.length_m, cb.bending_stiffness_n_m2, cb.structural_damping_ratio
-    where = f"{path}: carbody.modes (source = {req.source!r})"
+    where = (where or f"{path}: carbody.modes") + f" (source = {req.source!r})"
     t0 = time.perf_counter()
     info = {"cached": False}
     if req.source == "analytical":
@@ -280,7 +282,12 @@ def compute_modes(spec, path, req: ModesRequest, points: dict, *, cache=True):
         from .modal_file import file_modes
 
         basis, report = file_modes(
-            req.path, length=L, points=points, damping_ratio=zeta, **dict(req.file_options)
+            req.path,
+            length=L,
+            points=points,
+            damping_ratio=zeta,
+            offsets=lateral_offsets(spec),
+            **dict(req.file_options),
         )
         info.update(dofs=0, file_report=report)
     else:
@@ -347,20 +354,33 @@ def _fe_modes(spec, path, req, points, offsets, info) -> ModalBasis:
 
 
 def carbody_modes(
-    case, model: str, *, n_modes=4, n_elements=32, mesh_size=0.625, points=None, mesh_file=None
+    spec, path, model=None, *, n_modes=None, n_elements=None, mesh_size=None, symmetry=None, mesh_file=None
 ):
-    """Modes of a loaded case's carbody with ``model`` (not through the cache); (ModalBasis, info).
+    """Modes of a vehicle file's carbody (``spec`` read from ``path``; not through the cache);
+    (ModalBasis, info).
 
-    ``mesh_file`` (any quadrilateral mesh meshio reads, e.g. Gmsh ``.msh``) replaces the
-    generated shell panels; the wall data still come from ``[carbody.section]``.
+    Every setting not given is the vehicle file's ``[carbody.modes]`` (its source, mode count
+    or frequency limit, beam elements, shell mesh size, symmetry); a given one replaces it. A
+    setting the model cannot meet is blamed on the option that asked for it, or on the file's
+    key where the file's value was used. ``mesh_file`` (any quadrilateral mesh meshio reads,
+    e.g. Gmsh ``.msh``) replaces the generated shell panels; the wall data still come from
+    ``[carbody.section]``.
     """
-    if model not in MODELS:
+    if model is not None and model not in MODELS:
         raise ValueError(f"--model must be one of {MODELS}, got {model!r}")
-    req = ModesRequest(
-        model, n_modes=n_modes, n_elements=n_elements, mesh_size=mesh_size, mesh_file=mesh_file
-    )
-    points = dict(case.vehicle.carbody.modes.points if points is None else points)
-    return compute_modes(case.spec, case.path, req, points, cache=False)
+    from .vehicle_file import station_points
+
+    req = ModesRequest.from_file(spec, path, source=model)
+    if req.source == "file" and model is None:
+        raise ValueError(
+            f"{path}: carbody.modes.source = 'file': its modes come from {req.path}; give --model to compute them"
+        )
+    given = {"n_elements": n_elements, "mesh_size": mesh_size, "symmetry": symmetry, "mesh_file": mesh_file}
+    if n_modes is not None:
+        given.update(n_modes=n_modes, max_frequency_hz=None)
+    req = replace(req, **{k: v for k, v in given.items() if v is not None})
+    where = "--n-modes" if n_modes is not None else f"{path}: carbody.modes"
+    return compute_modes(spec, path, req, station_points(spec), cache=False, where=where)
 
 
 def with_modes(case, basis: ModalBasis):

@@ -61,24 +61,36 @@ def _cmd_refine(args) -> int:
 
 def _cmd_modes(args) -> int:
     from .carbody_models import carbody_modes
-    from .vehicle_file import load_vehicle
+    from .vehicle_file import read_vehicle_file
 
-    case = load_vehicle(args.vehicle)
+    path, spec = read_vehicle_file(args.vehicle)  # the modes are computed once, below
+    name = spec.case.name or path.stem
+    model = args.model or spec.carbody.modes.source
     if args.mesh is not None:
-        if args.model != "shell":
-            raise ValueError(f"--mesh {args.mesh}: a mesh file is used only with --model shell")
+        if model != "shell":
+            raise ValueError(f"--mesh {args.mesh}: a mesh file is used only with the shell (--model shell)")
         if not Path(args.mesh).is_file():
             raise FileNotFoundError(f"--mesh {args.mesh}: no such file")
+    unused = {
+        "--elements": (args.elements, ("eb", "timoshenko")),
+        "--mesh-size": (args.mesh_size, ("shell",)),
+    }
+    unused.update({"--symmetry": (args.symmetry, ("shell",))})
+    for option, (value, models) in unused.items():
+        if value is not None and model not in models:
+            raise ValueError(f"{option}: not used by the {model} model (only by {', '.join(models)})")
     basis, info = carbody_modes(
-        case,
+        spec,
+        path,
         args.model,
         n_modes=args.n_modes,
         n_elements=args.elements,
         mesh_size=args.mesh_size,
+        symmetry=args.symmetry,
         mesh_file=args.mesh,
     )
     with OutputFolder(args.out) as tmp:
-        pngs = _write_modes(tmp, basis, info, f"{case.name}, {args.model}")
+        pngs = _write_modes(tmp, basis, info, f"{name}, {model}")
     if "shell_model" in info:
         ident = info["identification"]
         print(f"{'mode':>4} {'f [Hz]':>9} {'label':<13} {'beam':>5} {'KE_z':>5} {'MAC_w1':>6} {'score':>6}")
@@ -91,7 +103,7 @@ def _cmd_modes(args) -> int:
     else:
         print(basis.describe())
     source = f" from {args.mesh}" if args.mesh else ""
-    print(f"{args.model}{source}: {info['dofs']} DOFs, {info['seconds']:.2f} s")
+    print(f"{model}{source}: {info['dofs']} DOFs, {info['seconds']:.2f} s")
     print(f"wrote {args.out}/modes.npz, modes.vtu, modes.uff" + "".join(f", {p}" for p in pngs))
     return 0
 
@@ -324,8 +336,18 @@ def _print_file_report(report) -> None:
         return
     print(f"carbody modes from {report['path']} ({report['units']}):")
     for m in report["modes"]:
-        share = f", vertical share {m['vertical_share']:.2f}" if "vertical_share" in m else ""
-        print(f"  {m['f_hz']:9.3f} Hz{share}: {'kept' if m['kept'] else 'dropped, ' + m['why']}")
+        measures = (
+            f" (beam fraction {m['beam_fraction']:.2f}, KE_z {m['ke_z']:.2f})" if "beam_fraction" in m else ""
+        )
+        print(
+            f"  {m['f_hz']:9.3f} Hz {m['label']}{measures}: {'kept' if m['kept'] else 'dropped, ' + m['why']}"
+        )
+    if report.get("centre_line_stations"):
+        print(
+            "  the file has no left/right values for "
+            + ", ".join(report["centre_line_stations"])
+            + ": their centre-line values are used"
+        )
 
 
 def _mount_from_row(kind: str, row: dict):
@@ -420,17 +442,22 @@ def _cmd_sweep(args) -> int:
 
 
 def _cmd_calibrate(args) -> int:
-    from .calibration import Calibration, write_outputs
+    from .calibration import Calibration, verdict, write_outputs
 
     cal = Calibration(args.file)
-    result = cal.fit()
+    result = cal.fit(progress=not args.quiet)
     with OutputFolder(args.out) as tmp:
         write_outputs(cal, result, tmp)
+    if not result.met:  # the failure first
+        print(f"carbody calibrate: {verdict(cal, result)}", file=sys.stderr)
+    print(f"{cal.name}: {verdict(cal, result)}")
     print(
-        f"{cal.name}: {len(result.parameters)} parameters, {result.evaluations} evaluations, {result.seconds:.2f} s"
+        f"{cal.name}: {len(result.parameters)} parameters, {result.evaluations} evaluations, "
+        f"{result.local_fits} local fit(s), {result.seconds:.2f} s"
     )
     for p, v in result.parameters.items():
-        print(f"  {p:<44} {v['start']:>12.6g} -> {v['fitted']:>12.6g}")
+        bound = "  (at its bound)" if v["at_bound"] else ""
+        print(f"  {p:<44} {v['start']:>12.6g} -> {v['fitted']:>12.6g}{bound}")
     for t in result.targets:
         if t["kind"] == "frf":
             print(f"  {t['what']:<60} RMS log error {t['start']:.4f} -> {t['achieved']:.4f}")
@@ -441,7 +468,7 @@ def _cmd_calibrate(args) -> int:
     if result.unpinned:
         print("  not pinned by the targets: " + ", ".join(result.unpinned))
     print(f"wrote {args.out}/calibration.json, calibration.md, calibration.png, vehicle.toml")
-    return 0
+    return 0 if result.met else 1
 
 
 def _cmd_check(args) -> int:
@@ -630,10 +657,26 @@ def build_parser() -> argparse.ArgumentParser:
 
     pm = command("modes", "carbody modes: table, NPZ, VTU and UFF files", _cmd_modes, "out/modes")
     pm.add_argument("vehicle", help="vehicle file or case name")
-    pm.add_argument("--model", default="eb", choices=MODELS, help="carbody model")
-    pm.add_argument("--n-modes", type=int, default=4, help="vertical modes to keep")
-    pm.add_argument("--elements", type=int, default=32, help="beam elements (eb, timoshenko)")
-    pm.add_argument("--mesh-size", type=float, default=0.625, help="shell element size [m]")
+    pm.epilog = (
+        "Every setting not given is the vehicle file's [carbody.modes] (source, n_modes or "
+        "max_frequency_hz, n_elements, mesh_size_m, symmetry). " + OUT_POLICY
+    )
+    pm.add_argument(
+        "--model", default=None, choices=MODELS, help="carbody model (default: the file's source)"
+    )
+    pm.add_argument("--n-modes", type=int, default=None, help="vertical modes to keep (default: the file's)")
+    pm.add_argument(
+        "--elements", type=int, default=None, help="beam elements, eb and timoshenko (default: the file's)"
+    )
+    pm.add_argument(
+        "--mesh-size", type=float, default=None, help="shell element size [m] (default: the file's)"
+    )
+    pm.add_argument(
+        "--symmetry",
+        default=None,
+        choices=("auto", "half", "full"),
+        help="shell: half model, full model, or the half where symmetric (default: the file's)",
+    )
     pm.add_argument(
         "--mesh", default=None, help="shell from a quadrilateral mesh file (e.g. Gmsh .msh) via meshio"
     )
@@ -650,6 +693,7 @@ def build_parser() -> argparse.ArgumentParser:
         "out/calibrate",
     )
     pl.add_argument("file", help="calibration TOML (or a shipped one: paper_set_a, paper_set_b)")
+    pl.add_argument("--quiet", action="store_true", help="no progress bar")
 
     pk = command("check", "validate a vehicle or study file and list its resolved values", _cmd_check)
     pk.add_argument("file", help="vehicle or study TOML (or a shipped name)")

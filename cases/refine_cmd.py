@@ -63,7 +63,7 @@ def _beam_study(case, model: str, levels: int, start: int):
 
 #: Modes followed by the shell study: the full model's, and the half model's (symmetric only).
 SHELL_LABELS = {
-    False: ("VERT-BEND-1", "VERT-BEND-2", "LAT-BEND-1", "TORSION"),
+    False: ("VERT-BEND-1", "VERT-BEND-2", "LAT-BEND-1", "TORSION-1"),
     True: ("VERT-BEND-1", "VERT-BEND-2"),
 }
 

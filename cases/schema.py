@@ -813,6 +813,10 @@ class CalibrationMeta(Table):
     vehicle: Annotated[str, Field(min_length=1)]
     seed: Annotated[int, Field(ge=0)] = 1
     starts: Annotated[int, Field(ge=1, le=20)] = 3
+    #: relative error [-] within which every frequency target must be met
+    tolerance: Annotated[float, Field(gt=0, lt=1)] = 1e-4
+    #: Latin-hypercube samples of the global stage (0: local fits from the file's values only)
+    global_samples: Annotated[int, Field(ge=0, le=2000)] | None = None
 
 
 class ParameterSpec(Table):
@@ -841,6 +845,8 @@ class TargetSpec(Table):
     speed_kmh: Positive | None = None
     label: str | None = None
     path: str | None = None
+    #: an FRF target's largest RMS error of ln|H| [-] to count as met (none: reported, not judged)
+    tolerance: Annotated[float, Field(gt=0)] | None = None
 
     @model_validator(mode="after")
     def _keys_of_the_kind(self):
@@ -855,7 +861,7 @@ class TargetSpec(Table):
             | {
                 "frf_peak": {"output", "speed_kmh"},
                 "mode": set(),
-                "frf": {"output", "speed_kmh", "equipment"},
+                "frf": {"output", "speed_kmh", "equipment", "tolerance"},
             }[self.kind]
         )
         missing = [k for k in need if getattr(self, k) is None]
@@ -867,6 +873,12 @@ class TargetSpec(Table):
             problems.append(f"{', '.join(unused)} is not used by kind = '{self.kind}'")
         if self.band_hz is not None and not self.band_hz[0] < self.band_hz[1]:
             problems.append(f"band_hz = {self.band_hz} must run from low to high")
+        elif self.kind == "frf_peak" and self.value_hz is not None and self.band_hz is not None:
+            if not self.band_hz[0] < self.value_hz < self.band_hz[1]:
+                problems.append(
+                    f"value_hz = {self.value_hz:g} Hz lies outside its band_hz = {self.band_hz} Hz: "
+                    "the peak searched for is in the band"
+                )
         if problems:
             raise ValueError("; ".join(problems))
         return self

@@ -10,8 +10,11 @@ For every mode, three measures:
    and the free–free Euler–Bernoulli bending shapes.
 
 Labels: ``VERT-BEND-n`` (beam fraction > 0.8, KE_z > 0.6, MAC with bending shape n > 0.9),
-``LAT-BEND-n`` (the same with y), ``TORSION`` (beam fraction > 0.8, torsion share > 0.5), else
-``LOCAL``. Every mode also gets a score KE_z · beam · MAC₁ for first vertical bending; when no
+``LAT-BEND-n`` (the same with y), ``TORSION-n`` (the sections' rotation about the carbody axis
+carries more than half of the mode's kinetic energy, and the twist along the carbody has a MAC
+> 0.9 with the free–free torsion shape cos(nπx/L)), else ``LOCAL``. Torsion is judged by the
+section rotation alone: a thin-walled tube warps axially as it twists, which no plane section
+follows, so its beam fraction can lie below 0.8 while the rotation still carries the mode. Every mode also gets a score KE_z · beam · MAC₁ for first vertical bending; when no
 mode passes, the first vertical bending is reported as refused with its ranked candidates, and a
 vertical bending split over two modes (both MAC₁ > 0.9, scores adding up) is named as such —
 never silently mislabelled.
@@ -44,6 +47,12 @@ def beam_bending_shapes(x, length, n=3) -> np.ndarray:
     return np.column_stack([shape_and_slope(b, s)[0] for b in free_free_roots(n)])
 
 
+def torsion_shapes(x, length, n=3) -> np.ndarray:
+    """Free–free uniform torsion shapes cos(kπx/L), k = 1..n, at ``x`` [m] in [0, ``length``]."""
+    s = np.clip(np.asarray(x, dtype=float) / length, 0, 1)
+    return np.column_stack([np.cos(k * np.pi * s) for k in range(1, n + 1)])
+
+
 @dataclass(frozen=True)
 class ModeIdentification:
     """Per-mode measures and labels (see the module docstring).
@@ -63,6 +72,10 @@ class ModeIdentification:
         Axial positions of the stations [m].
     w_station : ndarray, shape (n_stations, n_modes)
         Vertical displacement of the fitted sections at the section centroid.
+    twist_share : ndarray, optional
+        Share of each mode's kinetic energy carried by the sections' rotation about the axis.
+    mac_torsion : ndarray, shape (n_modes, n_shapes), optional
+        MAC of the station-wise twist with the free–free torsion shapes.
     """
 
     f_hz: np.ndarray
@@ -75,6 +88,8 @@ class ModeIdentification:
     score_vert1: np.ndarray
     stations: np.ndarray
     w_station: np.ndarray
+    twist_share: np.ndarray | None = None
+    mac_torsion: np.ndarray | None = None
 
     def find(self, label: str) -> list[int]:
         return [k for k, lab in enumerate(self.labels) if lab == label]
@@ -151,11 +166,14 @@ def identify_modes(
     rot_ke = np.zeros(nm)
     w_st = np.zeros((stations.size, nm))
     v_st = np.zeros((stations.size, nm))
+    t_st = np.zeros((stations.size, nm))
     for i in range(stations.size):
         sel = np.flatnonzero(st_index == i)
         mi = m[sel]
-        if sel.size < 3 or mi.sum() <= 0:
+        if mi.sum() <= 0:
             continue
+        # one or two nodes (a beam's line, a sparse sensor set) fix the translations; the
+        # rotations they cannot fix come out as zero (least squares of minimum norm)
         c = (mi[:, None] * nodes[sel]).sum(axis=0) / mi.sum()
         r = nodes[sel] - c
         # u = U0 + θ × r: rows per node and component
@@ -173,11 +191,13 @@ def identify_modes(
         # rotation about the carbody axis (θ_x) alone
         Ax = Aw[:, 3:4] @ coef[3:4]
         rot_ke += np.sum(Ax**2, axis=0)
-        w_st[i], v_st[i] = coef[2], coef[1]
+        w_st[i], v_st[i], t_st[i] = coef[2], coef[1], coef[3]
     beam = fit_ke / ke_tot
     torsion = rot_ke / np.where(fit_ke > 0, fit_ke, 1.0)
+    twist = rot_ke / ke_tot
     Y = beam_bending_shapes(stations, length, n_shapes)
     mac_w, mac_v = mac(w_st, Y), mac(v_st, Y)
+    mac_t = mac(t_st, torsion_shapes(stations, length, n_shapes))
     score = ke[:, 2] * beam * mac_w[:, 0]
     labels = []
     for k in range(nm):
@@ -185,18 +205,29 @@ def identify_modes(
             labels.append(f"VERT-BEND-{int(np.argmax(mac_w[k])) + 1}")
         elif beam[k] > BEAM_MIN and ke[k, 1] > KE_MIN and mac_v[k].max() > MAC_MIN:
             labels.append(f"LAT-BEND-{int(np.argmax(mac_v[k])) + 1}")
-        elif beam[k] > BEAM_MIN and torsion[k] > TORSION_MIN:
-            labels.append("TORSION")
+        elif twist[k] > TORSION_MIN and mac_t[k].max() > MAC_MIN:
+            labels.append(f"TORSION-{int(np.argmax(mac_t[k])) + 1}")
         else:
             labels.append("LOCAL")
     # the lowest of several modes matching one bending shape keeps the label; others are LOCAL
     seen = set()
     for k in np.argsort(f_hz):
         lab = labels[k]
-        if lab.startswith(("VERT-BEND", "LAT-BEND")):
+        if lab.startswith(("VERT-BEND", "LAT-BEND", "TORSION")):
             if lab in seen:
                 labels[k] = "LOCAL"
             seen.add(lab)
     return ModeIdentification(
-        np.asarray(f_hz, float), tuple(labels), ke, beam, torsion, mac_w, mac_v, score, stations, w_st
+        np.asarray(f_hz, float),
+        tuple(labels),
+        ke,
+        beam,
+        torsion,
+        mac_w,
+        mac_v,
+        score,
+        stations,
+        w_st,
+        twist,
+        mac_t,
     )

@@ -175,27 +175,48 @@ def export_vtu(basis: ModalBasis, path) -> Path:
 
 
 def export_uff(basis: ModalBasis, path) -> Path:
-    """Write the mode shapes of ``basis`` to ``path`` as UFF: dataset 15 (stations as nodes (ξ, 0, 0) [m]) and one
-    dataset 55 per mode (real normal mode, z displacement), through pyuff."""
+    """Write the mode shapes of ``basis`` to ``path`` as UFF, through pyuff: dataset 164 (SI
+    units), dataset 2411 (nodes in double precision: the stations at (ξ, 0, 0) [m] and, for each
+    station that is a left/right pair at a lateral offset y, two nodes at (ξ, ±y, 0) holding the
+    pair's mean value) and one dataset 55 per mode (real normal mode, z displacement [m], modal
+    mass [kg], damping ratio). Dataset 55 keeps 6 significant digits (its E13.5 fields)."""
     import pyuff
 
     path = Path(path)
+    offsets = basis.source.get("lateral_offsets_m", {})
+    pairs = [(name, float(offsets[name])) for name in basis.point_values if offsets.get(name, 0) > 0]
+    x = np.concatenate([basis.xi, *([basis.points[n]] * 2 for n, _ in pairs)])
+    y = np.concatenate([np.zeros_like(basis.xi), *([y, -y] for _, y in pairs)])
+    values = np.vstack([basis.shapes, *(np.tile(basis.point_values[n], (2, 1)) for n, _ in pairs)])
+    nodes = np.arange(1, x.size + 1)
 
     def write(tmp):
         Path(tmp).unlink(missing_ok=True)
         uff = pyuff.UFF(tmp)
-        nodes = np.arange(1, basis.xi.size + 1)
         uff.write_sets(
-            {
-                "type": 15,
-                "node_nums": nodes,
-                "def_cs": np.zeros_like(nodes),
-                "disp_cs": np.zeros_like(nodes),
-                "color": np.ones_like(nodes),
-                "x": basis.xi,
-                "y": np.zeros_like(basis.xi),
-                "z": np.zeros_like(basis.xi),
-            },
+            pyuff.prepare_164(
+                units_code=1,
+                units_description="SI: meter, newton",
+                temp_mode=2,
+                length=1.0,
+                force=1.0,
+                temp=1.0,
+                temp_offset=273.15,
+                return_full_dict=True,
+            ),
+            mode="add",
+        )
+        uff.write_sets(
+            pyuff.prepare_2411(
+                node_nums=nodes,
+                def_cs=np.zeros_like(nodes),
+                disp_cs=np.zeros_like(nodes),
+                color=np.ones_like(nodes),
+                x=x,
+                y=y,
+                z=np.zeros_like(x),
+                return_full_dict=True,
+            ),
             mode="add",
         )
         for k in range(basis.n_modes):
@@ -216,9 +237,9 @@ def export_uff(basis: ModalBasis, path) -> Path:
                 id4="NONE",
                 id5="NONE",
                 node_nums=nodes,
-                r1=np.zeros_like(basis.xi),
-                r2=np.zeros_like(basis.xi),
-                r3=basis.shapes[:, k],
+                r1=np.zeros_like(x),
+                r2=np.zeros_like(x),
+                r3=values[:, k],
                 return_full_dict=True,
             )
             for key in ("r4", "r5", "r6"):  # 3 values per node: translations only

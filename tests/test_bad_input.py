@@ -330,7 +330,7 @@ def test_modes_mesh_file_is_used_or_refused(tmp_path, capsys):
         "--out",
         str(tmp_path / "o"),
     )
-    assert code == 2 and "only with --model shell" in err
+    assert code == 2 and "only with the shell (--model shell)" in err
     assert not (tmp_path / "o").exists()
 
 
@@ -350,12 +350,21 @@ def test_out_must_be_a_folder_we_may_replace(tmp_path, capsys):
     assert code == 2 and "is a file" in err
 
 
-def test_an_earlier_output_folder_is_replaced_whole(tmp_path, capsys):
+def test_an_earlier_output_folder_gets_the_new_outputs_and_keeps_the_users_files(tmp_path, capsys):
+    import hashlib
+    import json
+
     out = tmp_path / "d"
     assert main(["design", "paper_set_a", "--out", str(out)]) == 0
+    (out / "mine.csv").write_text("the user's")
+    # a file of the earlier run that this run does not write: carbody's, so it goes
     (out / "stale.csv").write_text("old")
+    marker = json.loads((out / ".carbody-output").read_text())
+    marker["files"]["stale.csv"] = hashlib.sha256(b"old").hexdigest()
+    (out / ".carbody-output").write_text(json.dumps(marker))
     assert main(["design", "paper_set_a", "--out", str(out)]) == 0
     assert not (out / "stale.csv").exists() and (out / "designs.json").is_file()
+    assert (out / "mine.csv").read_text() == "the user's"
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
 
 

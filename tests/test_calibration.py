@@ -174,8 +174,10 @@ def test_a_parameter_the_model_cannot_feel_is_reported_not_fitted(tmp_path, caps
         '[calibration]\nvehicle = "v.toml"\n\n[[parameter]]\npath = "carbody.section.wall_thickness_m"\n'
         'min = 0.02\nmax = 0.3\n\n[[target]]\nkind = "mode"\nlabel = "VERT-BEND-1"\nvalue_hz = 9.5\n'
     )
-    assert main(["calibrate", str(tmp_path / "cal.toml"), "--out", str(tmp_path / "o")]) == 0
-    assert "not pinned by the targets: carbody.section.wall_thickness_m" in capsys.readouterr().out
+    assert main(["calibrate", str(tmp_path / "cal.toml"), "--out", str(tmp_path / "o"), "--quiet"]) == 1
+    out, err = capsys.readouterr()
+    assert "not pinned by the targets: carbody.section.wall_thickness_m" in out
+    assert err.startswith("carbody calibrate: targets not met")
     r = json.loads((tmp_path / "o" / "calibration.json").read_text())
     assert r["targets"][0]["achieved"] == pytest.approx(8.8625, rel=1e-4)  # unreachable: said so
 
@@ -261,3 +263,113 @@ def test_check_validates_a_calibration_file(tmp_path, capsys):
     p.write_text(BASE.replace('label = "VERT-BEND-1"', 'lable = "VERT-BEND-1"'))
     assert main(["check", str(p)]) == 2
     assert "target[0].lable" in capsys.readouterr().err
+
+
+# --- a calibration that says when it fails --------------------------------------------------------
+
+
+def _cal_file(tmp_path, params, targets, meta=""):
+    text = f'[calibration]\nvehicle = "paper_set_a"\n{meta}\n'
+    for path, lo, hi in params:
+        text += f'\n[[parameter]]\npath = "{path}"\nmin = {lo!r}\nmax = {hi!r}\n'
+    for t in targets:
+        text += "\n[[target]]\n" + "".join(f"{k} = {v}\n" for k, v in t.items())
+    p = tmp_path / "cal.toml"
+    p.write_text(text)
+    return p
+
+
+PEAK = {"kind": '"frf_peak"', "equipment": '"none"', "band_hz": "[6.0, 15.0]"}
+
+
+def test_fewer_targets_than_parameters_run_and_name_what_is_not_pinned(tmp_path, capsys):
+    p = _cal_file(
+        tmp_path,
+        [(path, 0.5 * SHIPPED["a"][path], 2.0 * SHIPPED["a"][path]) for path in FREE["a"]],
+        [{**PEAK, "value_hz": "10.4"}],
+    )
+    r = Calibration(p).fit()
+    assert r.met and abs(r.targets[0]["residual_rel"]) < 1e-4
+    # one frequency cannot pin five parameters: four directions at least are free
+    assert len(r.unpinned) >= 4 and "secondary.stiffness_n_per_m" in r.unpinned
+    assert main(["calibrate", str(p), "--out", str(tmp_path / "o"), "--quiet"]) == 0
+
+
+@pytest.mark.parametrize(
+    "targets",
+    [
+        [{**PEAK, "value_hz": "10.3"}, {**PEAK, "value_hz": "10.9"}],  # two targets on one peak
+        [{**PEAK, "value_hz": "14.9"}],  # beyond what the bounds allow
+    ],
+)
+def test_targets_nobody_can_meet_fail_first_and_are_not_tagged_fitted(tmp_path, capsys, targets):
+    p = _cal_file(tmp_path, [("carbody.bending_stiffness_n_m2", 2.0e9, 4.0e9)], targets)
+    assert main(["calibrate", str(p), "--out", str(tmp_path / "o"), "--quiet"]) == 1
+    out, err = capsys.readouterr()
+    assert err.startswith("carbody calibrate: targets not met")
+    assert out.startswith("paper_set_a: targets not met")
+    report = (tmp_path / "o" / "calibration.md").read_text()
+    assert report.splitlines()[2].startswith("**targets not met")
+    vehicle = (tmp_path / "o" / "vehicle.toml").read_text()
+    assert "[F] fitted by carbody" not in vehicle and "[X] best fit" in vehicle and "NOT met" in vehicle
+    r = json.loads((tmp_path / "o" / "calibration.json").read_text())
+    assert r["met"] is False and any(t["met"] is False for t in r["targets"])
+
+
+def test_a_parameter_at_its_bound_is_said_to_be_there(tmp_path, capsys):
+    p = _cal_file(
+        tmp_path, [("carbody.bending_stiffness_n_m2", 2.0e9, 4.0e9)], [{**PEAK, "value_hz": "14.9"}]
+    )
+    r = Calibration(p).fit()
+    assert r.at_bound == ["carbody.bending_stiffness_n_m2"] and r.unpinned == []
+    assert r.parameters["carbody.bending_stiffness_n_m2"]["fitted"] == pytest.approx(4.0e9, rel=1e-9)
+    # the start reported is the file's own value
+    assert r.parameters["carbody.bending_stiffness_n_m2"]["start"] == 2.8525e9
+
+
+def test_the_tolerance_decides_whether_the_targets_are_met(tmp_path):
+    # 4-digit shipped values: the targets are met to about 1e-5, so 1e-6 is not met
+    loose = Calibration(
+        _cal_file(tmp_path, [("carbody.mass_kg", 1.0e4, 5.0e4)], [{**PEAK, "value_hz": "10.3"}])
+    )
+    assert loose.fit().met
+    tight = _cal_file(
+        tmp_path,
+        [("carbody.mass_kg", 1.0e4, 5.0e4)],
+        [{**PEAK, "value_hz": "10.3"}],
+        "tolerance = 1e-12\nstarts = 1",
+    )
+    r = Calibration(tight).fit()
+    assert abs(r.targets[0]["residual_rel"]) > 1e-12 and not r.met
+
+
+def test_a_target_outside_its_band_is_refused(tmp_path):
+    p = _cal_file(tmp_path, [("carbody.mass_kg", 1.0e4, 5.0e4)], [{**PEAK, "value_hz": "1.0e6"}])
+    with pytest.raises(InputError, match=r"value_hz = 1e\+06 Hz lies outside its band_hz"):
+        Calibration(p)
+
+
+@pytest.mark.parametrize(
+    "factors",
+    [(0.66, 1.38, 1.37, 0.72, 0.7), (1.28, 1.38, 0.65, 0.66, 0.69)],  # local fits alone fail from these
+)
+def test_the_global_stage_finds_set_a_from_starts_far_off(tmp_path, factors):
+    vehicle = _text("vehicles", "paper_set_a")
+    for path, factor in zip(FREE["a"], factors, strict=True):
+        value, key = SHIPPED["a"][path], path.rsplit(".", 1)[-1]
+        line = next(
+            ln
+            for ln in vehicle.splitlines()
+            if ln.startswith(key + " =") and float(ln.split("=")[1].split("#")[0]) == value
+        )
+        vehicle = vehicle.replace(line, f"{key} = {value * factor!r}", 1)
+    (tmp_path / "start.toml").write_text(vehicle)
+    base = _text("calibrations", "paper_set_a").replace('vehicle = "paper_set_a"', 'vehicle = "start.toml"')
+    assert "starts" not in base  # the default settings
+    (tmp_path / "cal.toml").write_text(base)
+    r = Calibration(tmp_path / "cal.toml").fit()
+    assert r.met and r.global_stage is not None
+    for path, value in SHIPPED["a"].items():
+        assert r.parameters[path]["fitted"] == pytest.approx(value, rel=5e-4), path
+    (tmp_path / "local.toml").write_text(base.replace("[calibration]", "[calibration]\nglobal_samples = 0"))
+    assert not Calibration(tmp_path / "local.toml").fit().met  # the stage is what finds it

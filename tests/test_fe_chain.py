@@ -266,7 +266,9 @@ def test_a_uff_file_from_an_independent_beam_gives_the_analytical_vehicle(tmp_pa
     case = load_vehicle(p)
     report = case.modes_info["file_report"]
     assert [m["kept"] for m in report["modes"]] == [False, True, True, True, False]
-    assert report["modes"][4]["why"] == "vertical share below 0.5" and "164" in report["units"]
+    labels = [m["label"] for m in report["modes"]]
+    assert labels[:4] == ["RIGID", "VERT-BEND-1", "VERT-BEND-2", "VERT-BEND-3"] and "164" in report["units"]
+    assert labels[4] == "LOCAL" and report["modes"][4]["why"] == "LOCAL, not vertical bending"
     exact = load_vehicle(
         _file(
             tmp_path,
@@ -306,7 +308,7 @@ def test_the_project_npz_file_is_a_modal_file_too(tmp_path):
         ({}, 'path = "beam.uff"\naxis = "y"', r"span 0 m along 'y'"),
         ({}, 'path = "beam.uff"\nlength_unit = "mm"', r"has a units dataset \(164\); remove length_unit"),
         ({"modal_mass": False}, 'path = "beam.uff"', r"mode 1 .* has no modal mass"),
-        ({"lateral": False}, 'path = "beam.uff"\nvertical = "y"', r"no vertical elastic mode"),
+        ({"lateral": False}, 'path = "beam.uff"\nvertical = "y"', r"no vertical bending mode"),
         ({}, 'path = "missing.uff"', r"missing.uff: no such modal-data file"),
     ],
 )
@@ -398,9 +400,9 @@ def test_the_commands_say_which_file_modes_were_kept(tmp_path, capsys):
     ]
     assert main([*args, "--no-designs", "--quiet", "--out", str(tmp_path / "r")]) == 0
     out = capsys.readouterr().out
-    assert "0.000 Hz, vertical share 1.00: dropped, rigid-body mode" in out
-    assert "6.500 Hz, vertical share 0.00: dropped, vertical share below 0.5" in out
-    assert "10.292 Hz, vertical share 1.00: kept" in out
+    assert "0.000 Hz RIGID (beam fraction 1.00, KE_z 1.00): dropped, rigid-body mode" in out
+    assert "6.500 Hz LOCAL (beam fraction 1.00, KE_z 0.00): dropped" in out
+    assert "10.292 Hz VERT-BEND-1 (beam fraction 1.00, KE_z 1.00): kept" in out
     cm = json.loads((tmp_path / "r" / "ride.json").read_text())["carbody_model"]
     assert (
         cm["source"] == "file"

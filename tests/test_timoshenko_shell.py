@@ -195,7 +195,7 @@ def test_modes_command_for_each_model(tmp_path):
             args += ["--mesh-size", "1.25"]
         assert main(args) == 0
         uff = pyuff.UFF(str(out / "modes.uff"))
-        assert list(uff.get_set_types()) == [15, 55, 55]
+        assert list(uff.get_set_types()) == [164, 2411, 55, 55]  # SI units, nodes in double precision
         mesh = meshio.read(out / "modes.vtu")
         assert len(mesh.point_data) >= 2
 

@@ -1,0 +1,63 @@
+"""`carbody modes` takes the vehicle file's [carbody.modes] unless an option overrides it."""
+
+import pytest
+
+from cases.cli import main
+from cases.vehicle_file import resolve
+from reduction import load_modal_basis
+
+
+def _run(capsys, *argv):
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_the_files_source_and_settings_are_used(tmp_path, capsys):
+    code, out, _ = _run(capsys, "modes", "shell_with_openings", "--out", str(tmp_path / "m"))
+    assert code == 0 and "shell: 14472 DOFs" in out  # the file's shell (half model), not the beam
+    b = load_modal_basis(tmp_path / "m" / "modes.npz")
+    assert b.source["model"] == "shell" and b.source["half_model"] is True
+    assert b.source["mesh_size_m"] == pytest.approx(0.625)
+
+
+def test_the_files_symmetry_is_honoured(tmp_path, capsys):
+    text = resolve("paper_set_a").read_text().replace('source = "eb"', 'source = "shell"')
+    text = text.replace("n_elements = 32", 'mesh_size_m = 1.25\nsymmetry = "full"')
+    (tmp_path / "v.toml").write_text(text)
+    code, out, _ = _run(capsys, "modes", str(tmp_path / "v.toml"), "--out", str(tmp_path / "m"))
+    assert code == 0
+    assert load_modal_basis(tmp_path / "m" / "modes.npz").source["half_model"] is False
+    code, out, _ = _run(
+        capsys, "modes", str(tmp_path / "v.toml"), "--symmetry", "half", "--out", str(tmp_path / "m")
+    )
+    assert code == 0 and load_modal_basis(tmp_path / "m" / "modes.npz").source["half_model"] is True
+
+
+def test_options_override_the_file(tmp_path, capsys):
+    code, out, _ = _run(
+        capsys, "modes", "paper_set_a", "--n-modes", "3", "--elements", "16", "--out", str(tmp_path / "m")
+    )
+    b = load_modal_basis(tmp_path / "m" / "modes.npz")
+    assert code == 0 and b.n_modes == 3 and "eb: 34 DOFs" in out
+
+
+def test_a_count_the_model_cannot_meet_is_blamed_on_the_option(tmp_path, capsys):
+    code, _, err = _run(
+        capsys, "modes", "shell_with_openings", "--n-modes", "6", "--out", str(tmp_path / "m")
+    )
+    assert code == 2 and "--n-modes (source = 'shell'): n_modes = 6" in err and "VERT-BEND-1" in err
+    assert "shell_with_openings.toml" not in err
+
+
+@pytest.mark.parametrize(
+    ("argv", "pattern"),
+    [
+        (["--model", "eb", "--mesh-size", "0.5"], "--mesh-size: not used by the eb model"),
+        (["--model", "shell", "--elements", "8"], "--elements: not used by the shell model"),
+        (["--symmetry", "full"], "--symmetry: not used by the eb model"),
+    ],
+)
+def test_an_option_the_model_does_not_use_is_refused(tmp_path, capsys, argv, pattern):
+    code, _, err = _run(capsys, "modes", "paper_set_a", *argv, "--out", str(tmp_path / "m"))
+    assert code == 2 and pattern in err
