@@ -25,10 +25,10 @@ def test_the_files_symmetry_is_honoured(tmp_path, capsys):
     text = resolve("paper_set_a").read_text().replace('source = "eb"', 'source = "shell"')
     text = text.replace("n_elements = 32", 'mesh_size_m = 1.25\nsymmetry = "full"')
     (tmp_path / "v.toml").write_text(text)
-    code, out, _ = _run(capsys, "modes", str(tmp_path / "v.toml"), "--out", str(tmp_path / "m"))
+    code, _, _ = _run(capsys, "modes", str(tmp_path / "v.toml"), "--out", str(tmp_path / "m"))
     assert code == 0
     assert load_modal_basis(tmp_path / "m" / "modes.npz").source["half_model"] is False
-    code, out, _ = _run(
+    code, _, _ = _run(
         capsys, "modes", str(tmp_path / "v.toml"), "--symmetry", "half", "--out", str(tmp_path / "m")
     )
     assert code == 0 and load_modal_basis(tmp_path / "m" / "modes.npz").source["half_model"] is True
