@@ -223,7 +223,18 @@ def design_rows(vehicle: Vehicle, equipment: str, method: str, speed_m_s=None, r
         frfs[name] = frequency_response(
             assemble(vehicle.with_mount(mount, equipment)), f_hz, equipment=[equipment], speed_m_s=speed_m_s
         )
+    for row in rows:
+        row["worse_than_original"] = worse_than(row, rows[0])
     return rows, frfs, mr
+
+
+def worse_than(row: dict, original: dict) -> list[str]:
+    """The FRF peaks (``*_peak`` keys) on which a design is higher than the original mounts."""
+    return [
+        k.removesuffix("_peak")
+        for k in original
+        if k.endswith("_peak") and k != "single_mode_peak" and row.get(k) is not None and row[k] > original[k]
+    ]
 
 
 def position_sweep(vehicle: Vehicle, equipment: str, xis=(0.0, 2.0, 4.0, 6.0, 8.0, 10.0)) -> list[dict]:

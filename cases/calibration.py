@@ -81,7 +81,7 @@ def _read_measured(path: Path) -> tuple[np.ndarray, np.ndarray]:
     if path.suffix.lower() in (".uff", ".unv"):
         return _read_uff58(path)
     try:
-        with open(path, newline="") as fh:
+        with open(path, newline="", encoding="utf-8-sig") as fh:
             rows = list(csv.DictReader(fh))
         f = np.array([float(r["f_hz"]) for r in rows])
         mag = (
@@ -89,7 +89,7 @@ def _read_measured(path: Path) -> tuple[np.ndarray, np.ndarray]:
             if rows and "abs" in rows[0]
             else np.abs(np.array([complex(float(r["re"]), float(r["im"])) for r in rows]))
         )
-    except (OSError, KeyError, ValueError) as exc:
+    except (OSError, KeyError, ValueError, UnicodeDecodeError) as exc:
         raise InputError(
             path,
             [

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import os
 import time
+import warnings
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -320,6 +321,15 @@ def compute_modes(spec, path, req: ModesRequest, points: dict, *, cache=True, wh
             info["identification"] = replace(ident, f_hz=ident.f_hz * scale)
         info["dofs"] = int(basis.source.get("n_dofs", 0))
     basis = _keep(basis, req, where)
+    est = basis.source.get("discretisation", {}).get("modes")
+    if est:  # only the kept modes' estimates, and a warning where one is above the tolerance
+        est = {lab: e for lab, e in est.items() if lab in basis.labels}
+        basis = replace(
+            basis, source={**basis.source, "discretisation": {**basis.source["discretisation"], "modes": est}}
+        )
+        for note in discretisation_notes(basis):
+            if "ABOVE" in note:
+                warnings.warn(f"{path}: {note}", DiscretisationWarning, stacklevel=2)
     info["seconds"] = 0.0 if info["cached"] else time.perf_counter() - t0
     return basis, info
 
@@ -335,6 +345,7 @@ def _fe_modes(spec, path, req, points, offsets, info) -> ModalBasis:
     if req.source == "timoshenko":
         fe = assemble_timoshenko(timoshenko_beam(spec, path), req.n_elements)
         return beam_modal_basis(fe, _beam_count(req), points=points, damping_ratio=zeta)
+    n_solve = SHELL_ELASTIC_MODES if req.max_frequency_hz is not None else max(20, 4 * req.n_modes)
     if req.mesh_file is not None:
         import meshio
 
@@ -346,11 +357,86 @@ def _fe_modes(spec, path, req, points, offsets, info) -> ModalBasis:
         half = use_half(carbody, req.symmetry, path)
         check_shell_mesh(carbody, req.mesh_size, half, f"{path}: carbody.modes: ")
         fe = assemble_shell(carbody, req.mesh_size, half=half)
-    sm = solve_shell(
-        fe, SHELL_ELASTIC_MODES if req.max_frequency_hz is not None else max(20, 4 * req.n_modes)
-    )
+    sm = solve_shell(fe, n_solve)
     info.update(identification=sm.identification, shell_modes=sm, shell_model=fe)
-    return shell_modal_basis(fe, sm, points=points, offsets=offsets, damping_ratio=zeta)
+    basis = shell_modal_basis(fe, sm, points=points, offsets=offsets, damping_ratio=zeta)
+    if req.mesh_file is not None:
+        estimate = {"method": "none: a mesh read from a file is not coarsened here"}
+    else:
+        estimate = shell_discretisation(
+            carbody, req.mesh_size, half, basis.labels, sm.identification, n_solve
+        )
+    return replace(basis, source={**basis.source, "discretisation": estimate})
+
+
+#: Largest estimated discretisation error [-] of a kept shell mode's frequency before a warning.
+SHELL_ERROR_TOL = 0.005
+
+
+class DiscretisationWarning(UserWarning):
+    """A shell result whose estimated discretisation error exceeds :data:`SHELL_ERROR_TOL`."""
+
+
+def shell_discretisation(carbody, h: float, half: bool, labels, ident, n_solve: int) -> dict:
+    """Estimated discretisation error of the kept shell modes' frequencies, from two coarser
+    solves of the same model (element sizes 2h and 4h, a sixteenth and a quarter of the DOFs):
+    ``{"method", "mesh_sizes_m", "modes": {label: {"f_hz" per level, "rel_error", ...}}}``
+    (frequencies at the solve's EI; the relative errors do not depend on it)."""
+    from reduction.refine import discretisation_error
+
+    sizes = [4 * h, 2 * h, h]
+    idents = []
+    for size in sizes[:2]:
+        try:
+            idents.append(solve_shell(assemble_shell(carbody, size, half=half), n_solve).identification)
+        except ValueError:  # a mesh too coarse to build or identify: one level fewer
+            idents.append(None)
+    idents.append(ident)
+    modes = {}
+    for lab in labels:
+        levels = [
+            (sz, i.f_hz[i.find(lab)[0]])
+            for sz, i in zip(sizes, idents, strict=True)
+            if i is not None and i.find(lab)
+        ]
+        if len(levels) < 2 or levels[-1][0] != h:
+            modes[lab] = {"rel_error": None, "method": f"{lab} is not found at a coarser mesh"}
+            continue
+        hs, fs = zip(*levels, strict=True)
+        modes[lab] = {
+            "mesh_sizes_m": list(hs),
+            "f_hz": [float(f) for f in fs],
+            **discretisation_error(hs, fs),
+        }
+    return {"method": "two coarser solves (2h, 4h) of the same shell", "mesh_size_m": h, "modes": modes}
+
+
+def discretisation_notes(basis: ModalBasis, tol: float = SHELL_ERROR_TOL) -> list[str]:
+    """Plain sentences on a shell basis's estimated discretisation error, one per kept mode,
+    ending in a warning where it exceeds ``tol``; empty for other sources."""
+    est = basis.source.get("discretisation")
+    if not est:
+        return []
+    if "modes" not in est:
+        return [f"Discretisation error of the shell modes: {est['method']}."]
+    out = []
+    for lab, e in est["modes"].items():
+        if e.get("rel_error") is None:
+            out.append(f"{lab}: discretisation error unknown ({e['method']}).")
+            continue
+        scale = basis.source.get("frequency_scale", 1.0)
+        over = abs(e["rel_error"]) > tol
+        out.append(
+            f"{lab}: estimated discretisation error {100 * e['rel_error']:+.2f} % at mesh size {est['mesh_size_m']:g} m "
+            f"(converged about {e['converged_hz'] * scale:.4f} Hz; {e['method']})"
+            + (
+                f" — ABOVE the {100 * tol:g} % tolerance: refine the mesh (carbody refine --model shell)"
+                if over
+                else ""
+            )
+            + "."
+        )
+    return out
 
 
 def carbody_modes(

@@ -92,7 +92,7 @@ def check(path) -> tuple[str, list[str]]:
         _, spec = read_vehicle_file(p)
         values = spec.model_dump(exclude_none=True)
         extra = []
-    tags = provenance_tags(p.read_text())
+    tags = provenance_tags(p.read_text(encoding="utf-8-sig"))
     given = {k for k, _ in _flatten(raw)}
     lines = []
     for key, value in _flatten(values):

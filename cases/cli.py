@@ -146,7 +146,9 @@ def _cmd_compare(args) -> int:
     from .compare import compare
 
     with OutputFolder(args.out) as tmp:
-        result = compare(args.vehicle, tmp, mesh_size=args.mesh_size, n_elements=args.elements)
+        result = compare(
+            args.vehicle, tmp, mesh_size=args.mesh_size, n_elements=args.elements, progress=not args.quiet
+        )
     for name, m in result["models"].items():
         if m.get("refused"):
             print(f"{name:<16} refused: {m['refused']}")
@@ -156,6 +158,14 @@ def _cmd_compare(args) -> int:
             f"{name:<16} VERT-BEND-1 {f:8.4f} Hz  mu_e {m['mu_e']:.4f}  {m['dofs']:>7} DOFs  {m['seconds']:.2f} s  "
             f"carbody-centre peak {p['original']['carbody_centre']['peak']:.1f} -> "
             f"{p['three_element']['carbody_centre']['peak']:.1f} (m/s²)/m with its three-element design"
+        )
+    for note in result["models"].get("shell", {}).get("discretisation_notes", []):
+        print(f"shell: {note}")
+    o = result.get("openings")
+    if o and o.get("change_vs_closed_converged") is not None:
+        print(
+            f"openings: VERT-BEND-1 {o['change_vs_closed']:+.1%} against the closed shell at this mesh, "
+            f"{o['change_vs_closed_converged']:+.1%} from the estimated converged frequencies"
         )
     refused = [n for n, m in result["models"].items() if m.get("refused")]
     if refused:
@@ -276,7 +286,11 @@ def _cmd_design(args) -> int:
     }
     where = "in-phase input" if speed is None else f"{args.speed:g} km/h"
     with OutputFolder(args.out) as out:
-        write_csv(out / "designs.csv", rows, fields)
+        write_csv(
+            out / "designs.csv",
+            [{**r, "worse_than_original": ";".join(r["worse_than_original"])} for r in rows],
+            fields,
+        )
         write_json(out / "designs.json", result)
         for output, fname in (("carbody_centre", "design_carbody.png"), (name, "design_equipment.png")):
             atomic_write(
@@ -310,6 +324,11 @@ def _cmd_design(args) -> int:
             f"{'-' if kb is None else f'{kb / 1e3:.1f}':>10} {r.get('c_per_mount_ns_per_m', float('nan')) / 1e3:>10.2f} "
             f"{r.get('gamma', float('nan')):>7.4f} {r.get('zeta', float('nan')):>7.4f} "
             f"{r['carbody_centre_peak']:>9.1f} {r['carbody_centre_bending_band_peak']:>9.1f} {r['equipment_peak']:>10.1f}"
+            + (
+                f"  WORSE than the original at: {', '.join(r['worse_than_original'])}"
+                if r["worse_than_original"]
+                else ""
+            )
         )
     print(
         f"per-mount values ({v.unit(name).n_mounts} mounts); FRF peaks in (m/s²)/m, {where}: carbody centre "
@@ -499,10 +518,21 @@ def carbody_options(parser) -> None:
 
 
 OUT_POLICY = (
-    "Outputs go to a temporary folder and replace --out DIR as a whole when the run succeeds "
-    "(an interrupted or failed run leaves the previous outputs); DIR must be new, empty or "
-    "written by an earlier carbody run."
+    "Outputs go to a temporary folder and move into --out DIR when the run succeeds (an "
+    "interrupted or failed run leaves the previous outputs). DIR must be new, empty or written by "
+    "an earlier carbody run: its manifest (.carbody-output) lists the files carbody wrote, and only "
+    "those are replaced; any other file there is kept, and a file of the user's is never overwritten."
 )
+
+
+class _Formatter(argparse.ArgumentDefaultsHelpFormatter):
+    """Defaults in the help, except where the help says its own default or there is none."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        if "default" in text or action.default in (None, False, argparse.SUPPRESS):
+            return text
+        return super()._get_help_string(action)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -512,7 +542,7 @@ def build_parser() -> argparse.ArgumentParser:
     from .carbody_models import MODELS
     from .schema import TRACKS
 
-    fmt = argparse.ArgumentDefaultsHelpFormatter
+    fmt = _Formatter
     p = argparse.ArgumentParser(
         prog="carbody",
         description="Vertical ride of a railway vehicle with a flexible carbody and "
@@ -683,8 +713,14 @@ def build_parser() -> argparse.ArgumentParser:
 
     pc = command("compare", "Euler–Bernoulli vs Timoshenko vs shell carbody", _cmd_compare, "out/compare")
     pc.add_argument("vehicle", help="vehicle file or case name (with a [carbody.section] table)")
-    pc.add_argument("--mesh-size", type=float, default=0.625, help="shell element size [m]")
-    pc.add_argument("--elements", type=int, default=32, help="beam elements")
+    pc.add_argument(
+        "--mesh-size",
+        type=float,
+        default=None,
+        help="shell element size [m] (default: the file's, else 0.625)",
+    )
+    pc.add_argument("--elements", type=int, default=None, help="beam elements (default: the file's, else 32)")
+    pc.add_argument("--quiet", action="store_true", help="no progress bar")
 
     pl = command(
         "calibrate",
@@ -722,6 +758,13 @@ def main(argv=None) -> int:
         print(f"carbody {args.command}: warning: {message}", file=sys.stderr)
 
     warnings.showwarning = show
+    import signal
+
+    def stop(signum, frame):  # a termination runs the same clean-up as Ctrl-C
+        raise KeyboardInterrupt
+
+    if threading_main():
+        signal.signal(signal.SIGTERM, stop)
     try:
         code = args.func(args)
         sys.stdout.flush()  # a closed pipe shows here, not at interpreter exit
@@ -748,6 +791,12 @@ def main(argv=None) -> int:
             file=sys.stderr,
         )
         return 1
+
+
+def threading_main() -> bool:
+    import threading
+
+    return threading.current_thread() is threading.main_thread()
 
 
 if __name__ == "__main__":

@@ -19,7 +19,7 @@ from reduction.identify import mac
 from reduction.io import atomic_write
 
 from . import plots
-from .carbody_models import ModesRequest, compute_modes, with_modes
+from .carbody_models import ModesRequest, compute_modes, discretisation_notes, with_modes
 from .conventions import F_HZ, PEAK_BAND_HZ
 from .output import write_json, write_text
 from .vehicle_file import KMH, load_vehicle, station_points
@@ -69,6 +69,16 @@ def evaluate_model(
         "design": design,
         "frf_300kmh": {s: _peaks(frf, unit.name) for s, frf in frfs.items()},
     }
+    # where a design raises a peak above the original mounts' the reports say so beside it
+    original = entry["frf_300kmh"]["original"]
+    entry["worse_than_original"] = {
+        s: [k for k, q in p.items() if q["peak"] > original[k]["peak"]]
+        for s, p in entry["frf_300kmh"].items()
+        if s != "original"
+    }
+    notes = discretisation_notes(basis)
+    if notes:
+        entry["discretisation_notes"] = notes
     if ride:
         sweep = ride_sweep(
             schemes, track_spectrum("fra5"), [speed], duration=RIDE_DURATION_S, seed=seed, progress=False
@@ -84,15 +94,31 @@ def evaluate_model(
     return entry, frfs
 
 
-def compare(vehicle, out: Path, *, mesh_size=0.625, n_elements=32, n_modes=3, speed_kmh=300.0) -> dict:
-    """Every carbody model of ``vehicle`` side by side; writes compare.json, compare.md and plots."""
+def compare(
+    vehicle, out: Path, *, mesh_size=None, n_elements=None, n_modes=3, speed_kmh=300.0, progress=False
+) -> dict:
+    """Every carbody model of ``vehicle`` side by side; writes compare.json, compare.md and plots.
+
+    ``mesh_size`` [m] and ``n_elements``: the shell's and the beams' (default: the file's
+    ``[carbody.modes]``, else the defaults); the shell takes the file's symmetry."""
+    from tqdm import tqdm
+
     base = load_vehicle(vehicle)
     spec, path = base.spec, base.path
     kept = base.vehicle.carbody.modes.n_modes
+    own = ModesRequest.from_file(spec, path)
+    mesh_size = own.mesh_size if mesh_size is None else mesh_size
+    n_elements = own.n_elements if n_elements is None else n_elements
     models, bases, frfs = {}, {}, {}
-    for key, name in NAMES.items():
+    for key, name in tqdm(NAMES.items(), desc="carbody models", leave=False, disable=not progress):
         entry = {"model": key}
-        req = ModesRequest(key, n_modes=max(n_modes, kept), n_elements=n_elements, mesh_size=mesh_size)
+        req = ModesRequest(
+            key,
+            n_modes=max(n_modes, kept),
+            n_elements=n_elements,
+            mesh_size=mesh_size,
+            symmetry=own.symmetry,
+        )
         try:
             # the shell is solved here (not from the cache) so that its mode shapes can be drawn
             basis, info = compute_modes(spec, path, req, station_points(spec), cache=key != "shell")
@@ -109,12 +135,14 @@ def compare(vehicle, out: Path, *, mesh_size=0.625, n_elements=32, n_modes=3, sp
             entry["vert_bend_1_candidates"] = info["identification"].candidates(3)
         if "shell_model" in info:
             entry["shape_figures"] = _shell_shapes(out, info, basis, base.name)
+        if "discretisation" in basis.source:
+            entry["discretisation"] = basis.source["discretisation"]
         bases[name] = basis
         case = _with_basis(base, basis.select(list(range(kept))))
         result, frfs[name] = evaluate_model(case, speed_kmh=speed_kmh)
         entry.update(result)
         models[name] = entry
-    openings = _openings_effect(spec, path, models, mesh_size, n_modes)
+    openings = _openings_effect(spec, path, models, mesh_size, n_modes, own.symmetry)
     mac_tables = _mac_tables(bases)
     result = {
         "case": base.name,
@@ -158,13 +186,19 @@ def _shell_shapes(out, info, basis, name) -> list[str]:
     return files
 
 
-def _openings_effect(spec, path, models, mesh_size, n_modes) -> dict | None:
+def _vert1_error(source: dict):
+    e = source.get("discretisation", {}).get("modes", {}).get("VERT-BEND-1", {})
+    return e.get("rel_error")
+
+
+def _openings_effect(spec, path, models, mesh_size, n_modes, symmetry) -> dict | None:
     """How much the file's window and door openings lower the shell's VERT-BEND-1: against the
-    same shell closed (the openings left out) and the Timoshenko beam (which has none)."""
+    same shell closed (the openings left out) and the Timoshenko beam (which has none), at the
+    mesh and from the estimated converged frequencies, with both shells' estimated errors."""
     if not spec.carbody.openings or models["shell"].get("refused"):
         return None
     closed = spec.model_copy(update={"carbody": spec.carbody.model_copy(update={"openings": []})})
-    req = ModesRequest("shell", n_modes=n_modes, mesh_size=mesh_size)
+    req = ModesRequest("shell", n_modes=n_modes, mesh_size=mesh_size, symmetry=symmetry)
     try:
         basis, _ = compute_modes(closed, path, req, station_points(closed))
     except ValueError as exc:
@@ -172,13 +206,22 @@ def _openings_effect(spec, path, models, mesh_size, n_modes) -> dict | None:
     f_open = models["shell"]["vert_bend_1_hz"]
     f_closed = float(basis.f_hz[basis.labels.index("VERT-BEND-1")])
     f_tim = models["timoshenko"].get("vert_bend_1_hz")
+    e_open = _vert1_error(models["shell"])
+    e_closed = _vert1_error(basis.source)
+    converged = None
+    if e_open is not None and e_closed is not None:
+        converged = (f_open / (1 + e_open)) / (f_closed / (1 + e_closed)) - 1
     return {
         "openings": sum(len(o.centres()) * (1 if o.side != "both" else 2) for o in spec.carbody.openings),
+        "mesh_size_m": mesh_size,
         "shell_hz": f_open,
         "closed_shell_hz": f_closed,
         "timoshenko_hz": f_tim,
         "change_vs_closed": f_open / f_closed - 1,
         "change_vs_timoshenko": None if f_tim is None else f_open / f_tim - 1,
+        "shell_error_rel": e_open,
+        "closed_shell_error_rel": e_closed,
+        "change_vs_closed_converged": converged,
     }
 
 
@@ -201,6 +244,15 @@ def _mac_tables(bases) -> dict:
             B = bases[b].at(ref.xi) if bases[b].slopes is not None else bases[b].shapes
             out[f"{a}__{b}"] = mac(A, B).tolist()
     return out
+
+
+def worse_note(outputs) -> str:
+    """' (WORSE than the original: ...)' for a design that raises those peaks, else ''."""
+    return (
+        f" (**worse** than the original: {', '.join(o.replace('_', ' ') for o in outputs)})"
+        if outputs
+        else ""
+    )
 
 
 def _f(x, fmt=".3f"):
@@ -238,8 +290,15 @@ def _report(r: dict) -> str:
         lines += [
             "",
             f"The {o['openings']} window and door openings lower the shell's VERT-BEND-1 to {o['shell_hz']:.4f} Hz: "
-            f"{o['change_vs_closed']:+.1%} against the same shell closed ({o['closed_shell_hz']:.4f} Hz){tim}.",
+            f"{o['change_vs_closed']:+.1%} against the same shell closed ({o['closed_shell_hz']:.4f} Hz){tim}, "
+            f"at mesh size {o['mesh_size_m']:g} m.",
         ]
+        if o.get("change_vs_closed_converged") is not None:
+            lines.append(
+                f"Estimated discretisation errors of VERT-BEND-1: {o['shell_error_rel']:+.2%} with the openings, "
+                f"{o['closed_shell_error_rel']:+.2%} closed; from the estimated converged frequencies the openings' "
+                f"effect is {o['change_vs_closed_converged']:+.1%}."
+            )
     lines += ["", f"## Designed mounts (per mount) and FRF peaks at {speed:g} km/h (4–20 Hz)", ""]
     lines += [
         "| model | scheme | k [kN/m] | k_b [kN/m] | c [kN s/m] | carbody centre peak [(m/s²)/m] at [Hz] | equipment peak [(m/s²)/m] at [Hz] |",
@@ -253,8 +312,9 @@ def _report(r: dict) -> str:
             k = d.get("k_per_mount_n_per_m")
             kb = d.get("kb_per_mount_n_per_m")
             c = d.get("c_per_mount_ns_per_m")
+            worse = m.get("worse_than_original", {}).get(scheme)
             lines.append(
-                f"| {name} | {scheme} | {_f(None if k is None else k / 1e3, '.1f')} | {_f(None if kb is None else kb / 1e3, '.1f')} | "
+                f"| {name} | {scheme}{worse_note(worse)} | {_f(None if k is None else k / 1e3, '.1f')} | {_f(None if kb is None else kb / 1e3, '.1f')} | "
                 f"{_f(None if c is None else c / 1e3, '.2f')} | {p['carbody_centre']['peak']:.1f} at {p['carbody_centre']['peak_hz']:.2f} | "
                 f"{p['equipment']['peak']:.1f} at {p['equipment']['peak_hz']:.2f} |"
             )
@@ -271,6 +331,8 @@ def _report(r: dict) -> str:
     for name, m in r["models"].items():
         if "identification" in m:
             lines += ["", f"Shell identification: {m['identification']}."]
+        for note in m.get("discretisation_notes", []):
+            lines += ["", f"Shell: {note}"]
         if m.get("refused"):
             lines += ["", f"{name} refused: {m['refused']}"]
     lines += ["", "## MAC between the models' vertical modes", ""]

@@ -10,4 +10,7 @@ from coupling.model.frf import PEAK_BAND_HZ
 #: FRF grid [Hz]: 0.1–30 Hz in 5 mHz steps (peaks are then refined by a parabola to ~1e-6).
 F_HZ = np.arange(0.1, 30.0 + 1e-9, 0.005)
 
-__all__ = ["F_HZ", "PEAK_BAND_HZ"]
+#: Fastest speed [km/h] a case may ask for: above every railway vehicle (the maglev record is 603 km/h).
+MAX_SPEED_KMH = 700.0
+
+__all__ = ["F_HZ", "MAX_SPEED_KMH", "PEAK_BAND_HZ"]

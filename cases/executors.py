@@ -12,17 +12,22 @@ import os
 import sys
 from concurrent.futures import ProcessPoolExecutor
 
+from reduction.budget import memory_budget_bytes
+
 KINDS = ("serial", "local", "dask")
 
 
-def _one_thread():
-    """Worker initializer: each worker is one core, so BLAS runs single-threaded.
+def _one_thread(budget_gb: float | None = None):
+    """Worker initializer: each worker is one core, so BLAS runs single-threaded, and holds its
+    share of the study's memory budget (``CARBODY_MEMORY_GB`` is for the whole study).
 
     The cases' matrices are small (tens of states); threaded BLAS only adds overhead there and
     oversubscribes the cores that the other workers use.
     """
     for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ[var] = "1"  # for BLAS libraries loaded later
+    if budget_gb is not None:
+        os.environ["CARBODY_MEMORY_GB"] = repr(budget_gb)
     import numpy  # noqa: F401  (load BLAS now, so that the limit below reaches it)
     from threadpoolctl import threadpool_limits
 
@@ -59,12 +64,17 @@ def make_executor(kind: str = "local", workers: int | None = None, scheduler: st
         # forked here, before the caller starts any thread of its own (progress bars); BLAS
         # (OpenBLAS) is fork-safe. Elsewhere than Linux, the platform default is used.
         ctx = multiprocessing.get_context("fork") if sys.platform == "linux" else None
-        ex = ProcessPoolExecutor(max_workers=n, mp_context=ctx, initializer=_one_thread)
+        share = memory_budget_bytes() / n / 2**30
+        ex = ProcessPoolExecutor(max_workers=n, mp_context=ctx, initializer=_one_thread, initargs=(share,))
         list(ex.map(_noop, range(n)))  # start every worker now
         try:
             yield ex
-        finally:
-            ex.shutdown(wait=True, cancel_futures=True)
+        except BaseException:  # interrupted or failed: the workers stop now, not after their cases
+            for proc in list(getattr(ex, "_processes", {}).values()):
+                proc.terminate()
+            ex.shutdown(wait=False, cancel_futures=True)
+            raise
+        ex.shutdown(wait=True, cancel_futures=True)
     else:
         try:
             from distributed import Client, LocalCluster
@@ -74,7 +84,15 @@ def make_executor(kind: str = "local", workers: int | None = None, scheduler: st
             client = Client(scheduler)
             cluster = None
         else:
-            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None)
+            # the study's memory budget shared by the local workers, as for local processes
+            share = memory_budget_bytes() / n / 2**30
+            cluster = LocalCluster(
+                n_workers=n,
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=None,
+                env={"CARBODY_MEMORY_GB": repr(share)},
+            )
             client = Client(cluster)
         try:
             yield client.get_executor()

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from .compare import worse_note
+
 FIG2_ROWS = (
     ("bounce_hz", "bounce peak, no equipment"),
     ("bending_bare_hz", "first bending, no equipment"),
@@ -269,6 +271,7 @@ def carbody_model_section(summary: dict) -> list[str]:
         "(on the shell, the mean of the left and right mount points on the floor), and the closed-form",
         f"mounts (per mount) are designed on that model's own VERT-BEND-1. FRF peaks in 4–20 Hz at {speed:g} km/h,",
         "ride at the same speed on FRA class 5 (60 s).",
+        *(f"The carbody in use: {note}" for note in cm.get("discretisation_notes") or []),
         "",
         "| model | VERT-BEND-1 [Hz] | φ at mounts | μ_e | scheme | k / k_b [kN/m] | c [kN s/m] | carbody peak [(m/s²)/m] at [Hz] | equipment peak at [Hz] | RMS carbody [m/s²] | Wz carbody | RMS equipment [m/s²] |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|",
@@ -290,12 +293,16 @@ def carbody_model_section(summary: dict) -> list[str]:
                 if scheme == "original"
                 else "| | | |"
             )
+            worse = worse_note(m.get("worse_than_original", {}).get(scheme))
             lines.append(
-                f"{head} | {scheme} | {kk} | {'–' if c is None else f'{c / 1e3:.2f}'} | "
+                f"{head} | {scheme}{worse} | {kk} | {'–' if c is None else f'{c / 1e3:.2f}'} | "
                 f"{p['carbody_centre']['peak']:.1f} at {p['carbody_centre']['peak_hz']:.2f} | "
                 f"{p['equipment']['peak']:.1f} at {p['equipment']['peak_hz']:.2f} | "
                 f"{q['rms_carbody_centre']:.4f} | {q['sperling_carbody_centre']:.3f} | {q['rms_equipment']:.4f} |"
             )
+    for name, m in models.items():
+        for note in m.get("discretisation_notes", []):
+            lines += ["", f"{MODEL_TEXT.get(name, name)}: {note}"]
     lines += [
         "",
         "![Carbody models](carbody_models.png)",

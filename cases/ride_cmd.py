@@ -12,6 +12,7 @@ from coupling.ride.track import track_spectrum
 from reduction.io import atomic_write
 
 from . import plots
+from .conventions import MAX_SPEED_KMH
 from .output import write_csv, write_json
 from .vehicle_file import KMH, VehicleCase
 
@@ -40,6 +41,10 @@ def parse_speeds(text: str) -> np.ndarray:
         raise ValueError(f"--speeds {text!r}: more than {MAX_SPEEDS} speeds")
     if speeds.size == 0 or np.any(~(speeds > 0)):
         raise ValueError(f"--speeds {text!r}: every speed must be a positive number of km/h")
+    if np.any(speeds > MAX_SPEED_KMH):
+        raise ValueError(
+            f"--speeds {text!r}: {speeds.max():g} km/h is beyond any railway vehicle (at most {MAX_SPEED_KMH:g} km/h)"
+        )
     return speeds
 
 

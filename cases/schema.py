@@ -29,6 +29,7 @@ from pydantic import (
 
 from fem.beam import MAX_ELEMENTS as MAX_BEAM_ELEMENTS
 
+from .conventions import MAX_SPEED_KMH
 from .errors import InputError, Problem, nearest
 
 #: Axis values of one study axis, and cases of one study: beyond these a file is a mistake.
@@ -47,6 +48,7 @@ RENAMED = {
 
 Positive = Annotated[float, Field(gt=0)]
 NonNegative = Annotated[float, Field(ge=0)]
+Speed = Annotated[float, Field(gt=0, le=MAX_SPEED_KMH)]  # km/h
 Finite = float
 Count = Annotated[int, Field(ge=1)]
 
@@ -442,7 +444,7 @@ class EquipmentSpec(Table):
 class PaperSpec(Table):
     """``[paper]``: what the paper states, for the report beside the computed values."""
 
-    speed_kmh: Positive = 300.0
+    speed_kmh: Speed = 300.0
     bounce_hz: Positive | None = None
     bending_bare_hz: Positive | None = None
     bending_rigid_hz: Positive | None = None
@@ -612,7 +614,7 @@ class StudyMeta(Table):
 class AxesSpec(Table):
     """``[axes]``: the values to vary; every combination is one case."""
 
-    speed_kmh: _axis(Positive) | None = None
+    speed_kmh: _axis(Speed) | None = None
     seed: _list_axis(Annotated[int, Field(ge=0)]) | None = None
     mount: _list_axis(str) | None = None
     track: _list_axis(Track) | None = None
@@ -636,7 +638,7 @@ class AxesSpec(Table):
 class SettingsSpec(Table):
     """``[settings]``: the values of everything that is not an axis."""
 
-    speed_kmh: Positive = 300.0
+    speed_kmh: Speed = 300.0
     seed: Annotated[int, Field(ge=0)] = 1
     mount: str = "original"
     track: Track = "fra5"
@@ -842,7 +844,7 @@ class TargetSpec(Table):
     equipment: Literal["none", "rigid", "mounted"] | None = None
     output: str | None = None
     band_hz: Band | None = None
-    speed_kmh: Positive | None = None
+    speed_kmh: Speed | None = None
     label: str | None = None
     path: str | None = None
     #: an FRF target's largest RMS error of ln|H| [-] to count as met (none: reported, not judged)

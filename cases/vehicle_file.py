@@ -111,7 +111,7 @@ def resolve(case: str | Path) -> Path:
 def read_toml(path: Path) -> dict:
     """The parsed TOML file, or an InputError naming the file and the syntax error."""
     try:
-        return tomllib.loads(path.read_text())
+        return tomllib.loads(path.read_text(encoding="utf-8-sig"))  # a byte-order mark is not TOML
     except tomllib.TOMLDecodeError as exc:
         raise InputError(path, [Problem("(file)", f"not valid TOML: {exc}", has_value=False)]) from None
     except UnicodeDecodeError:
@@ -154,8 +154,12 @@ def describe_carbody_model(case: VehicleCase) -> dict:
     if req.source in ("eb", "timoshenko"):
         out["n_elements"] = req.n_elements
     elif req.source == "shell":
+        from .carbody_models import discretisation_notes
+
         out["mesh_size_m"] = req.mesh_size
         out["lateral_offsets_m"] = basis.source.get("lateral_offsets_m", {})
+        out["discretisation"] = basis.source.get("discretisation")
+        out["discretisation_notes"] = discretisation_notes(basis)
     elif req.source == "file":
         out["path"] = req.path
         out["file"] = info.get("file_report")
@@ -257,8 +261,14 @@ def load_vehicle(
 
 def speed_m_s(speed_kmh: float) -> float:
     """km/h → m/s, refusing speeds that are not positive."""
+    from .conventions import MAX_SPEED_KMH
+
     if isinstance(speed_kmh, bool) or not isinstance(speed_kmh, int | float) or not speed_kmh > 0:
         raise ValueError(f"speed must be a positive number of km/h, got {speed_kmh!r}")
+    if speed_kmh > MAX_SPEED_KMH:
+        raise ValueError(
+            f"speed {speed_kmh:g} km/h is beyond any railway vehicle (at most {MAX_SPEED_KMH:g} km/h)"
+        )
     return float(speed_kmh) * KMH
 
 

@@ -27,9 +27,7 @@ def main(folder=None) -> dict:
     beam = load_vehicle("paper_set_a")  # the scikit-fem Hermite beam, 32 elements
     export_uff(beam.vehicle.carbody.modes, folder / "carbody.uff")
     text = (resources.files("cases") / "vehicles" / "paper_set_a.toml").read_text()
-    text = text.replace('source = "eb"', 'source = "file"').replace(
-        "n_elements = 32", 'path = "carbody.uff"\nlength_unit = "m"'
-    )
+    text = text.replace('source = "eb"', 'source = "file"').replace("n_elements = 32", 'path = "carbody.uff"')
     (folder / "vehicle.toml").write_text(text)
     from_file = load_vehicle(folder / "vehicle.toml")
 

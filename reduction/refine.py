@@ -123,3 +123,54 @@ def richardson(h, f) -> dict:
     p = np.log(d1 / d2) / np.log(r)
     ext = f[-1] + (f[-1] - f[-2]) / (r**p - 1)
     return {"observed_rate": float(p), "extrapolated": float(ext), "rel_error": (f - ext) / ext}
+
+
+def discretisation_error(h, f) -> dict:
+    """Estimated discretisation error of the finest of two or three solutions of one mode.
+
+    Parameters
+    ----------
+    h : array_like
+        Mesh sizes, coarse to fine, with a constant ratio (two or three levels).
+    f : array_like
+        The mode's frequency at each level [Hz].
+
+    Returns
+    -------
+    dict
+        ``rel_error`` (f_finest − f_converged) / f_converged [-] estimated, ``converged_hz``,
+        ``observed_rate`` (NaN where not observed) and ``method``: Richardson extrapolation
+        with the observed rate where three levels converge monotonically; else a cautious
+        bound from the last mesh halving with a rate of 0.5 assumed (2.4 times its change).
+
+    Examples
+    --------
+    >>> e = discretisation_error([0.4, 0.2, 0.1], [10.4, 10.1, 10.025])
+    >>> round(e["observed_rate"], 6), round(e["converged_hz"], 6)
+    (2.0, 10.0)
+    """
+    h, f = np.asarray(h, float), np.asarray(f, float)
+    if h.size >= 3:
+        r = richardson(h, f)
+        if np.isfinite(r["observed_rate"]):
+            ext = r["extrapolated"]
+            method = f"Richardson extrapolation of {h.size} levels, observed rate {r['observed_rate']:.2f}"
+            return {
+                "rel_error": float((f[-1] - ext) / ext),
+                "converged_hz": float(ext),
+                "observed_rate": r["observed_rate"],
+                "method": method,
+            }
+    r = h[-2] / h[-1]
+    ext = f[-1] - (f[-2] - f[-1]) / (r**CAUTIOUS_RATE - 1)
+    return {
+        "rel_error": float((f[-1] - ext) / ext),
+        "converged_hz": float(ext),
+        "observed_rate": float("nan"),
+        "method": f"no monotone convergence observed: a rate of {CAUTIOUS_RATE} assumed (cautious)",
+    }
+
+
+#: The convergence rate assumed where none is observed: slower than any seen for the shell (1.2
+#: with openings), so that the estimate errs on the large side.
+CAUTIOUS_RATE = 0.5

@@ -462,3 +462,27 @@ def test_bounds_as_totals_or_per_mount_are_the_same_problem(tmp_path, multi):
     assert replace(a["transformer"], k=(1.0, 2.0)) != b["transformer"]
     with pytest.raises(ValueError, match="low < high"):
         Bounds("kelvin_voigt", (2.0, 1.0), (1.0, 2.0))
+
+
+@pytest.mark.parametrize("zeta", [0.002, 0.005])
+def test_the_grid_resolves_a_lightly_damped_mount(set_a, zeta, monkeypatch):
+    import coupling.absorber.band as band
+    from coupling.absorber.band import Bounds
+    from coupling.ride.track import track_spectrum
+
+    unit = set_a.vehicle.equipment[0]
+    k = 0.3 * unit.mount.k  # a 5.4 Hz mount, away from the carbody's damped bending mode
+    light = set_a.vehicle.with_mount(KelvinVoigt(k, 2 * zeta * np.sqrt(k * unit.mass)), unit.name)
+    bounds = {unit.name: Bounds("kelvin_voigt", (0.5 * k, 2 * k), (1e2, 1e6))}
+    args = (light, bounds, {}, track_spectrum("german-low"), [250 / 3.6, 350 / 3.6])
+    fast, converged = BandProblem(*args), BandProblem(*args, n_f=60000)
+    a, b = fast.evaluate(), converged.evaluate()
+    for q in ("stroke_3sigma", "acceleration_rms"):
+        np.testing.assert_allclose(a.units[unit.name][q], b.units[unit.name][q], rtol=1e-3)
+    np.testing.assert_allclose(a.carbody_rms, b.carbody_rms, rtol=1e-3)
+    np.testing.assert_allclose(a.carbody, b.carbody, rtol=1e-3)
+    monkeypatch.setattr(band, "MAX_GRID_FACTOR", 1)  # the fixed 400-point grid misses it
+    c = BandProblem(*args).evaluate()
+    assert (
+        np.max(np.abs(c.units[unit.name]["stroke_3sigma"] / b.units[unit.name]["stroke_3sigma"] - 1)) > 3e-3
+    )

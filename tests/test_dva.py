@@ -221,3 +221,21 @@ def test_design_mounts_change_the_vehicle(set_a):
     for out in ("carbody_centre", "equipment"):
         assert frf.peak(out).value < 0.75 * original.peak(out).value
     assert isinstance(mount, ThreeElement) and mount.kb / mount.k == pytest.approx(design.alpha)
+
+
+def test_an_equipment_too_light_to_be_an_absorber_is_refused_plainly(set_a):
+    from dataclasses import replace
+
+    from coupling.absorber.tuning import design_mount
+
+    v = set_a.vehicle
+    unit = v.equipment[0]
+    light = v.with_equipment(replace(unit, mass=1e-3))
+    with pytest.raises(
+        ValueError,
+        match=r"equipment 'equipment' \(0.001 kg at ξ = 0 m\) is too light .* mass ratio is 6.76e-08",
+    ):
+        design_mount(light, unit.name, "three_element")
+    design_mount(
+        v.with_equipment(replace(unit, mass=5.0)), unit.name, "three_element"
+    )  # 5 kg: a mass ratio of 3e-4, designed

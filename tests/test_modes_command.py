@@ -14,7 +14,16 @@ def _run(capsys, *argv):
 
 
 def test_the_files_source_and_settings_are_used(tmp_path, capsys):
-    code, out, _ = _run(capsys, "modes", "shell_with_openings", "--out", str(tmp_path / "m"))
+    import re
+
+    text = re.sub(
+        r"^mesh_size_m = [\d.]+ ",
+        "mesh_size_m = 0.625 ",
+        resolve("shell_with_openings").read_text(),
+        flags=re.M,
+    )
+    (tmp_path / "v.toml").write_text(text)
+    code, out, _ = _run(capsys, "modes", str(tmp_path / "v.toml"), "--out", str(tmp_path / "m"))
     assert code == 0 and "shell: 14472 DOFs" in out  # the file's shell (half model), not the beam
     b = load_modal_basis(tmp_path / "m" / "modes.npz")
     assert b.source["model"] == "shell" and b.source["half_model"] is True
@@ -44,7 +53,15 @@ def test_options_override_the_file(tmp_path, capsys):
 
 def test_a_count_the_model_cannot_meet_is_blamed_on_the_option(tmp_path, capsys):
     code, _, err = _run(
-        capsys, "modes", "shell_with_openings", "--n-modes", "6", "--out", str(tmp_path / "m")
+        capsys,
+        "modes",
+        "shell_with_openings",
+        "--n-modes",
+        "6",
+        "--mesh-size",
+        "1.25",
+        "--out",
+        str(tmp_path / "m"),
     )
     assert code == 2 and "--n-modes (source = 'shell'): n_modes = 6" in err and "VERT-BEND-1" in err
     assert "shell_with_openings.toml" not in err

@@ -178,3 +178,16 @@ def test_ride_sweep_bad_input(set_a):
         ride_sweep(schemes, sp, [0.0], progress=False)
     with pytest.raises(ValueError, match="shorter than one 5 s"):
         ride_sweep(schemes, sp, [300 / 3.6], duration=4.0, progress=False)
+
+
+def test_iso_weightings_are_zero_at_0_hz_and_refuse_negative_frequencies():
+    import warnings
+
+    f = np.array([0.0, 1e-9, 1.0])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no division by zero
+        for name in ("Wb", "Wk", "Wd"):
+            w = np.abs(iso_weighting(name, f))
+            assert w[0] == 0.0 and w[1] < 1e-15 and w[2] > 0.1  # the band limit's high pass
+    with pytest.raises(ValueError, match="not negative"):
+        iso_weighting("Wk", [-1.0, 2.0])

@@ -18,7 +18,11 @@ from fem.shell import Opening, ShellCarbody, Wall, assemble_shell, estimated_dof
 from reduction import beam_modal_basis
 from reduction.shell_modes import solve_shell
 
-TEXT = (resources.files("cases") / "vehicles" / "shell_with_openings.toml").read_text()
+# the shipped car at the coarser 0.625 m mesh the tests below refine or coarsen from (the shipped
+# file's own mesh, within 0.3 % of converged, is tested where it matters)
+SHIPPED = (resources.files("cases") / "vehicles" / "shell_with_openings.toml").read_text()
+TEXT = re.sub(r"^mesh_size_m = [\d.]+ ", "mesh_size_m = 0.625 ", SHIPPED, flags=re.M)
+assert "mesh_size_m = 0.625 " in TEXT
 L = 25.0
 
 
@@ -125,11 +129,12 @@ def test_the_shipped_car_finds_both_vertical_bending_modes_among_local_ones(ship
 
 def test_the_modes_command_prints_the_files_frequencies(tmp_path, capsys):
     # the shell is solved at a reference EI and scaled: the table must show the scaled values
+    (tmp_path / "v.toml").write_text(TEXT)
     assert (
         main(
             [
                 "modes",
-                "shell_with_openings",
+                str(tmp_path / "v.toml"),
                 "--model",
                 "shell",
                 "--n-modes",
@@ -142,7 +147,7 @@ def test_the_modes_command_prints_the_files_frequencies(tmp_path, capsys):
     )
     out = capsys.readouterr().out
     f_table = float(re.search(r"^\s+\d+\s+([\d.]+) VERT-BEND-1", out, re.M).group(1))
-    case = load_vehicle("shell_with_openings")
+    case = load_vehicle(tmp_path / "v.toml")
     assert f_table == pytest.approx(case.vehicle.carbody.modes.f_hz[0], abs=6e-5)  # 4 decimals printed
 
 

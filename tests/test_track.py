@@ -147,3 +147,27 @@ def test_bad_track_input():
         synthesize_ifft(s, 1000.0, dx=1.0)
     with pytest.raises(ValueError, match="shorter than the longest wavelength"):
         synthesize_ifft(s, 100.0)
+
+
+def test_a_profile_gives_its_units_in_its_header_and_a_wrong_one_is_refused(tmp_path):
+    x = np.arange(0, 200, 0.5)
+    z = 1e-3 * np.sin(2 * np.pi * x / 25)
+    mm = tmp_path / "mm.csv"
+    mm.write_text(
+        "\ufeffspeed_kmh,distance_m,elevation_mm,quality\n"
+        + "\n".join(f"300,{a},{1e3 * b},ok" for a, b in zip(x, z, strict=True)),
+        encoding="utf-8",
+    )
+    np.testing.assert_allclose(load_profile_csv(mm).z, z, rtol=1e-12)  # mm to m, extra columns skipped
+    bare = tmp_path / "bare_mm.csv"
+    bare.write_text("\n".join(f"{a},{1e3 * b}" for a, b in zip(x, z, strict=True)))
+    with pytest.raises(ValueError, match=r"elevations reach 0.998\d* m.*in mm"):
+        load_profile_csv(bare)
+    extra = tmp_path / "extra.csv"
+    extra.write_text("\n".join(f"{a},{b},7" for a, b in zip(x, z, strict=True)))
+    with pytest.raises(ValueError, match=r"line 1 has 3 columns; without a header"):
+        load_profile_csv(extra)
+    unit = tmp_path / "unit.csv"
+    unit.write_text("distance_m,elevation_in\n0,1\n1,2\n2,3\n3,4\n")
+    with pytest.raises(ValueError, match=r"unit 'in' unknown"):
+        load_profile_csv(unit)

@@ -4,6 +4,7 @@ import json
 import subprocess
 import sys
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -168,3 +169,112 @@ def test_the_manifest_lists_every_file_of_a_command(tmp_path):
     assert main(["design", "paper_set_a", "--out", str(out)]) == 0
     manifest = json.loads((out / MARKER).read_text())["files"]
     assert set(manifest) == {p.name for p in out.iterdir() if p.name != MARKER}
+
+
+def _children(pid):
+    from pathlib import Path
+
+    out = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid:
+            out.append(int(stat.parent.name))
+    return out
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+def test_a_terminated_study_stops_its_workers_at_once(tmp_path):
+    import signal
+    import time
+
+    from cases.vehicle_file import resolve_input
+
+    # cases long enough (20 min of track at 0.2 ms steps, some 8 s each) that the workers are
+    # inside one when the stop comes
+    text = resolve_input("ride_speed_seed", "studies", "study file").read_text()
+    (tmp_path / "long.toml").write_text(text.replace("duration_s = 60.0", "duration_s = 1200.0\ndt_s = 2e-4"))
+    code = "from cases.cli import main; import sys; sys.exit(main(sys.argv[1:]))"
+    out = tmp_path / "s"
+    p = subprocess.Popen(
+        [
+            sys.executable,
+            "-c",
+            code,
+            "sweep",
+            str(tmp_path / "long.toml"),
+            "--workers",
+            "2",
+            "--quiet",
+            "--out",
+            str(out),
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
+    deadline = time.time() + 60
+    while time.time() < deadline and len(_children(p.pid)) < 2:
+        time.sleep(0.2)
+    workers = _children(p.pid)
+    assert len(workers) >= 2
+    time.sleep(1.0)
+    p.send_signal(signal.SIGTERM)
+    t0 = time.time()
+    assert p.wait(timeout=60) == 130
+    assert time.time() - t0 < 4.0  # not after the running cases
+    time.sleep(0.5)
+    running = []
+    for w in workers:
+        try:
+            state = Path(f"/proc/{w}/stat").read_text().rsplit(")", 1)[1].split()[0]
+        except OSError:
+            continue  # gone
+        if state != "Z":
+            running.append(w)
+    assert not running, "workers still running"
+    assert "interrupted" in p.stderr.read().decode()
+
+
+def test_a_terminated_command_leaves_no_temporary_folder(tmp_path):
+    import signal
+    import time
+
+    code = "from cases.cli import main; import sys; sys.exit(main(sys.argv[1:]))"
+    out = tmp_path / "r"
+    p = subprocess.Popen(
+        [
+            sys.executable,
+            "-c",
+            code,
+            "ride",
+            "paper_set_a",
+            "--speeds",
+            "160:360:2",
+            "--quiet",
+            "--out",
+            str(out),
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
+    time.sleep(6.0)
+    p.send_signal(signal.SIGTERM)
+    assert p.wait(timeout=60) == 130
+    assert not out.exists() and not list(tmp_path.glob(".r.*"))
+
+
+def _budget(_):
+    import os
+
+    return os.environ["CARBODY_MEMORY_GB"]
+
+
+def test_the_memory_budget_is_for_the_whole_study(monkeypatch):
+    from cases.executors import make_executor
+
+    monkeypatch.setenv("CARBODY_MEMORY_GB", "8")
+    with make_executor("local", 2) as ex:
+        seen = set(ex.map(_budget, range(4)))
+    assert {float(x) for x in seen} == {4.0}

@@ -267,6 +267,10 @@ class Evaluation:
         return float(self.margins.min()) if self.margins.size else np.inf
 
 
+#: The finest evaluation grid, in multiples of the problem's points (see ``BandProblem._grid``).
+MAX_GRID_FACTOR = 16
+
+
 def _static_sag(mount: Mount, mass: float) -> float:
     return 0.0 if isinstance(mount, Rigid) else mass * G / mount.k
 
@@ -293,6 +297,9 @@ class BandProblem:
     n_f : int
         Points of the log-spaced frequency grid from the lowest to the highest input frequency
         of the band (400 keeps the PSD integrals within 1e-4 of a 20001-point grid, test).
+        An evaluation whose vehicle has a resonance narrower than that grid's spacing uses a
+        grid of 2, 4, ... 16 times the points instead, so that a lightly damped mount (ζ of
+        0.2 % and up) is integrated as closely as a well-damped one (within 1e-3, test).
     """
 
     def __init__(
@@ -335,16 +342,7 @@ class BandProblem:
         self.lam_band = (lo, hi)
         v = self.speeds_m_s
         self.f_hz = np.geomspace(v.min() / hi, v.max() / lo, int(n_f))
-        w = 2 * np.pi * self.f_hz
-        inside = (self.f_hz[None, :] >= v[:, None] / hi * (1 - 1e-12)) & (
-            self.f_hz[None, :] <= v[:, None] / lo * (1 + 1e-12)
-        )
-        self._track = np.where(
-            inside, np.array([spectrum.temporal_psd(self.f_hz, s) for s in v]), 0.0
-        )  # (n_s, n_f)
-        self._w4 = w**4
-        self._E = None  # input vectors depend only on the wheelset geometry: built on first use
-        self._in_band = ((self.f_hz >= PEAK_BAND_HZ[0]) & (self.f_hz <= PEAK_BAND_HZ[1])).astype(float)
+        self._grids = {}  # points → (f, track PSD, input vectors), each built on first use
         self._phi = None  # mode-shape values at the points and stations, sampled on first use
         self._references = {}
         self.evaluations = 0
@@ -418,20 +416,47 @@ class BandProblem:
         rows[len(self.points) + len(eq) :] = units - stations
         return rows
 
+    def _grid(self, model):
+        """(f [Hz], track PSD (n_s, n_f), input vectors (n_s, n_f, 4)) of one evaluation.
+
+        The problem's log grid, or, where the model has a resonance narrower than its spacing
+        (a pole whose damping ratio is below 4/3 of the relative spacing), a grid of the same range with 2, 4,
+        ... 16 times the points: a uniform log grid keeps the trapezoid rule's fast convergence on
+        resonance peaks, which a locally refined one would lose. Each grid is built once."""
+        lam = model.state_space.eigen[0]  # computed once per model, reused by the FRF
+        lam = lam[lam.imag > 1e-9 * np.abs(lam)]
+        fd = lam.imag / (2 * np.pi)
+        inside = (fd > self.f_hz[0]) & (fd < self.f_hz[-1])
+        zeta = float(np.min(-lam.real[inside] / np.abs(lam[inside]), initial=1.0))
+        ratio = np.log(self.f_hz[-1] / self.f_hz[0])
+        n = self.f_hz.size
+        while n < MAX_GRID_FACTOR * self.f_hz.size and ratio / (n - 1) > 0.75 * zeta:
+            n *= 2
+        if n not in self._grids:
+            v, (lo, hi) = self.speeds_m_s, self.lam_band
+            f = self.f_hz if n == self.f_hz.size else np.geomspace(self.f_hz[0], self.f_hz[-1], n)
+            within = (f[None, :] >= v[:, None] / hi * (1 - 1e-12)) & (
+                f[None, :] <= v[:, None] / lo * (1 + 1e-12)
+            )
+            track = np.where(within, np.array([self.spectrum.temporal_psd(f, s) for s in v]), 0.0)
+            E = np.stack([input_vector(model, 2 * np.pi * f, s) for s in v])  # wheelset geometry only
+            self._grids[n] = (f, track, E)
+        return self._grids[n]
+
     def _responses(self, vehicle: Vehicle):
-        """Acceleration and displacement PSDs of the outputs (see :meth:`_rows`), (n_s, n_out, n_f)."""
+        """(f [Hz], acceleration and displacement PSDs of the outputs, (n_s, n_out, n_f)); see
+        :meth:`_rows` and :meth:`_grid`."""
         model = assemble(vehicle)
         rows = self._rows(model)
-        if self._E is None:
-            self._E = np.stack([input_vector(model, 2 * np.pi * self.f_hz, s) for s in self.speeds_m_s])
-        H = wheelset_response(model, self.f_hz, rows)  # (n_out, n_f, 4)
-        X = (H.transpose(1, 0, 2)[None] @ self._E[:, :, :, None])[..., 0].transpose(0, 2, 1)  # Σ_k H E_k
-        disp = (X.real**2 + X.imag**2) * self._track[:, None, :]
-        return disp * self._w4, disp
+        f, track, E = self._grid(model)
+        H = wheelset_response(model, f, rows)  # (n_out, n_f, 4)
+        X = (H.transpose(1, 0, 2)[None] @ E[:, :, :, None])[..., 0].transpose(0, 2, 1)  # Σ_k H E_k
+        disp = (X.real**2 + X.imag**2) * track[:, None, :]
+        return f, disp * (2 * np.pi * f) ** 4, disp
 
     def _quantities(self, vehicle: Vehicle, mounts_of_units: dict) -> tuple:
-        acc, disp = self._responses(vehicle)
-        f, npt, eq = self.f_hz, len(self.points), vehicle.equipment
+        f, acc, disp = self._responses(vehicle)
+        npt, eq = len(self.points), vehicle.equipment
         ne = len(eq)
         a = acc[:, : npt + ne]
         rms, wz = rms_from_psd(f, a), sperling_from_psd(f, a)
@@ -440,7 +465,8 @@ class BandProblem:
         elif self.objective_name == "wb-rms":
             carbody = rms_from_psd(f, a[:, :npt], lambda x: iso_weighting("Wb", x))
         else:  # the band RMS: the part of the carbody's vibration the mounts can reach
-            carbody = rms_from_psd(f, a[:, :npt] * self._in_band)
+            in_band = ((f >= PEAK_BAND_HZ[0]) & (f <= PEAK_BAND_HZ[1])).astype(float)
+            carbody = rms_from_psd(f, a[:, :npt] * in_band)
         stroke = 3 * rms_from_psd(f, disp[:, npt + ne :])
         units = {
             e.name: {

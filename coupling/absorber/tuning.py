@@ -94,6 +94,12 @@ def mount_from_design(design: dva.Design, absorber_mass: float, omega_r: float):
     return ThreeElement(v["k_total_n_per_m"], v["c_total_ns_per_m"], v["kb_total_n_per_m"])
 
 
+#: Smallest mass ratio [-] a mount is designed for: below it the optimal damping (√(3μ/8) < 0.2 %)
+#: and the absorber's effect vanish, and the three-element fixed-point equations have no
+#: solution in floating point (seen from μ = 1e-6).
+MIN_MASS_RATIO = 1e-5
+
+
 def design_mount(vehicle, equipment, kind, method="closed-form", refined=False, mode=0):
     """Mount for ``equipment`` from single-mode theory on carbody mode ``mode``.
 
@@ -114,6 +120,14 @@ def design_mount(vehicle, equipment, kind, method="closed-form", refined=False, 
     mr = mass_ratio(vehicle, equipment, mode)
     mu = mr.mu_refined if refined else mr.mu_e
     m = mr.reduced_mass if refined else vehicle.unit(equipment).mass
+    if not mu >= MIN_MASS_RATIO:
+        unit = vehicle.unit(equipment)
+        raise ValueError(
+            f"equipment {equipment!r} ({unit.mass:g} kg at ξ = {unit.xi:g} m) is too light to act as an absorber of "
+            f"the carbody's mode {mode + 1} ({mr.omega_r / (2 * np.pi):.3f} Hz): its mass ratio is {mu:.3g}, "
+            f"below {MIN_MASS_RATIO:g} (about {unit.mass * MIN_MASS_RATIO / mu:.3g} kg there), where the tuned "
+            "absorber would change the response by a fraction of a percent"
+        )
     design = single_mode_design(float(mu), kind, method)
     return mount_from_design(design, m, mr.omega_r), design, mr
 

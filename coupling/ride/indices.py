@@ -273,7 +273,7 @@ def iso_weighting(name: str, f_hz, *, wb_variant: str = "iso8041"):
     ----------
     name : {"Wb", "Wc", "Wd", "We", "Wf", "Wj", "Wk"}
     f_hz : array_like
-        Frequency [Hz], positive.
+        Frequency [Hz], zero or positive (at 0 Hz the band limit's high pass gives W = 0).
     wb_variant : {"iso8041", "en12299-codes"}
         Q4, Q5, Q6 of Wb (see the module docstring).
     """
@@ -284,10 +284,16 @@ def iso_weighting(name: str, f_hz, *, wb_variant: str = "iso8041"):
         if wb_variant not in WB_VARIANTS:
             raise ValueError(f"wb_variant must be one of {sorted(WB_VARIANTS)}, got {wb_variant!r}")
         q4, q5, q6 = WB_VARIANTS[wb_variant]
-    s = 2j * np.pi * np.asarray(f_hz, dtype=float)
+    f = np.asarray(f_hz, dtype=float)
+    if np.any(~np.isfinite(f)) or np.any(f < 0):
+        raise ValueError(
+            f"frequencies must be finite and not negative (Hz), got {f[~(np.isfinite(f) & (f >= 0))][:5].tolist()}"
+        )
+    s = 2j * np.pi * f
     w = lambda f: 2 * np.pi * f  # noqa: E731
     q1 = q2 = 1 / np.sqrt(2)
-    H = 1 / (1 + w(f1) / (q1 * s) + (w(f1) / s) ** 2)
+    # the high pass in polynomial form, s²/(s² + ω₁s/Q₁ + ω₁²): finite (zero) at 0 Hz
+    H = s**2 / (s**2 + w(f1) * s / q1 + w(f1) ** 2)
     H = H / (1 + s / (q2 * w(f2)) + (s / w(f2)) ** 2)
     num = 1 + s / w(f3) if np.isfinite(f3) else 1.0
     den = 1 + s / (q4 * w(f4)) + (s / w(f4)) ** 2 if np.isfinite(f4) else 1.0

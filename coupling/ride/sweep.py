@@ -104,11 +104,15 @@ def check_duration(spectrum: TrackSpectrum | None, speed_min_m_s: float, duratio
 
 #: Upper end of the vertical ride band [Hz] the track input should reach (Sperling, ISO Wb).
 RIDE_BAND_TOP_HZ = 20.0
+#: Lower end [Hz]: the carbody's bounce and pitch (about 1 Hz) lie above it.
+RIDE_BAND_BOTTOM_HZ = 0.5
 
 
 def warn_uncovered_band(spectrum: TrackSpectrum, speeds_m_s, lam_band=None) -> None:
-    """Warn for each speed at which the spectrum's shortest wavelength excites less than the ride
-    band (v / λ_min < :data:`RIDE_BAND_TOP_HZ`): the indices then miss the input above it.
+    """Warn for each speed at which the spectrum's wavelengths do not cover the ride band: the
+    shortest excites less than its top (v / λ_min < :data:`RIDE_BAND_TOP_HZ`), or the longest
+    starts above its bottom (v / λ_max > :data:`RIDE_BAND_BOTTOM_HZ`, a speed beyond the
+    spectrum's range): the indices then miss the input there.
 
     Parameters
     ----------
@@ -120,8 +124,15 @@ def warn_uncovered_band(spectrum: TrackSpectrum, speeds_m_s, lam_band=None) -> N
     """
     import warnings
 
-    lo = spectrum.band(lam_band)[0]
+    lo, hi = spectrum.band(lam_band)
     for v in np.atleast_1d(speeds_m_s):
+        if v / hi > RIDE_BAND_BOTTOM_HZ:
+            warnings.warn(
+                f"at {v * 3.6:.0f} km/h the {spectrum.name} spectrum (longest wavelength {hi} m) starts at "
+                f"{v / hi:.2f} Hz, above the {RIDE_BAND_BOTTOM_HZ:g} Hz bottom of the ride band: the speed is beyond "
+                "the spectrum's range and the ride indices miss the carbody's bounce and pitch input",
+                stacklevel=3,
+            )
         if v / lo < RIDE_BAND_TOP_HZ:
             warnings.warn(
                 f"at {v * 3.6:.0f} km/h the {spectrum.name} spectrum (shortest wavelength {lo} m) excites only "

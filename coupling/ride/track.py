@@ -323,9 +323,40 @@ def synthesize_cosines(
     return Profile(x, z, periodic=False, source=f"sum of {n_lines} cosines, {spectrum.name}, {lo}–{hi} m")
 
 
+#: Units a profile column may name in its header (``distance_m``, ``elevation_mm``, ...): metres per unit.
+PROFILE_UNITS = {"m": 1.0, "mm": 1e-3, "km": 1e3, "cm": 1e-2}
+#: A track elevation this large [m] is a unit mistake (a header-less file in mm), not a track.
+MAX_ELEVATION_M = 0.2
+
+
+def _profile_columns(header, path):
+    """(distance column, its factor to m, elevation column, its factor) from a header row."""
+    names = [h.strip().lower() for h in header]
+    found = {}
+    for q in ("distance", "elevation"):
+        hits = [(k, n) for k, n in enumerate(names) if n.startswith(q + "_")]
+        if len(hits) != 1:
+            raise ValueError(
+                f"{path}: the header {header} must name one {q} column with its unit "
+                f"({', '.join(q + '_' + u for u in PROFILE_UNITS)})"
+            )
+        k, n = hits[0]
+        unit = n.removeprefix(q + "_")
+        if unit not in PROFILE_UNITS:
+            raise ValueError(
+                f"{path}: column {header[k]!r}: unit {unit!r} unknown; use one of {list(PROFILE_UNITS)}"
+            )
+        found[q] = (k, PROFILE_UNITS[unit])
+    return found["distance"][0], found["distance"][1], found["elevation"][0], found["elevation"][1]
+
+
 def load_profile_csv(path, *, max_gap_factor=1.5) -> Profile:
-    """Read a measured profile from ``path``: CSV with columns distance [m], elevation [m]
-    (a header is allowed).
+    """Read a measured profile from ``path``: CSV of distance and elevation.
+
+    A header names the columns with their units (``distance_m``, ``elevation_mm``; m, mm, cm or
+    km), and then other columns may be present; a file without a header must hold exactly two
+    columns, distance [m] and elevation [m], and an elevation above 0.2 m is refused as a unit
+    mistake. Lines starting with ``#`` are comments; a byte-order mark is allowed.
 
     The samples must be finite, strictly increasing in distance and evenly spaced (a spacing
     above ``max_gap_factor`` × the median is a gap and an error); the profile is resampled
@@ -335,16 +366,38 @@ def load_profile_csv(path, *, max_gap_factor=1.5) -> Profile:
     if not path.is_file():
         raise FileNotFoundError(f"profile file {path} does not exist")
     rows = []
-    with open(path, newline="") as fh:
-        for i, row in enumerate(csv.reader(fh)):
-            if not row or row[0].strip().startswith("#"):
-                continue
-            try:
-                rows.append((float(row[0]), float(row[1])))
-            except (ValueError, IndexError):
-                if i == 0:
-                    continue  # header
-                raise ValueError(f"{path}: line {i + 1} is not 'distance_m, elevation_m': {row}") from None
+    cols = None  # (distance column, factor, elevation column, factor)
+    headerless = False
+    try:
+        with open(path, newline="", encoding="utf-8-sig") as fh:
+            lines = [
+                (i, row) for i, row in enumerate(csv.reader(fh)) if row and not row[0].strip().startswith("#")
+            ]
+    except UnicodeDecodeError:
+        raise ValueError(f"{path}: not a text (CSV) file") from None
+    for n, (i, row) in enumerate(lines):
+        if n == 0 and not _is_number(row[0]):
+            cols = _profile_columns(row, path)
+            continue
+        if cols is None:
+            if len(row) != 2:
+                raise ValueError(
+                    f"{path}: line {i + 1} has {len(row)} columns; without a header a profile is "
+                    "'distance_m, elevation_m' (give a header naming the columns and their units)"
+                )
+            cols = (0, 1.0, 1, 1.0)
+            headerless = True
+        try:
+            rows.append((float(row[cols[0]]) * cols[1], float(row[cols[2]]) * cols[3]))
+        except (ValueError, IndexError):
+            raise ValueError(f"{path}: line {i + 1} is not a distance and an elevation: {row}") from None
+    if headerless and rows:
+        top = float(np.nanmax(np.abs([z for _, z in rows])))
+        if top > MAX_ELEVATION_M:
+            raise ValueError(
+                f"{path}: elevations reach {top:g} m, far beyond a track's irregularity: is the file in mm? "
+                "Give a header (distance_m, elevation_mm)"
+            )
     if len(rows) < 4:
         raise ValueError(f"{path}: a profile needs at least 4 samples, found {len(rows)}")
     x, z = np.array(rows).T
@@ -366,6 +419,14 @@ def load_profile_csv(path, *, max_gap_factor=1.5) -> Profile:
         )
     xu = np.arange(x[0], x[-1] + 1e-9 * h, h)
     return Profile(xu, np.interp(xu, x, z), periodic=False, source=f"measured, {path.name}")
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
 
 
 def wheelset_inputs(profile: Profile, wheelset_xi, speed_m_s, t) -> np.ndarray:
