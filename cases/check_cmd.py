@@ -49,6 +49,57 @@ def _flatten(data, prefix=""):
         yield prefix, data
 
 
+#: What ``carbody check`` cannot tell without solving the carbody model or running a command.
+NOT_CHECKED = (
+    "that the carbody model shows the vertical modes asked for (n_modes or max_frequency_hz) and, on the "
+    "shell, a clean VERT-BEND-1: the modes are not solved here",
+    "the shell's discretisation error at this mesh (estimated by every command that solves it)",
+    "that each unit is heavy enough, where it sits, to be designed as an absorber (carbody design)",
+    "that a time record fits the memory budget and the lead-in its limit (ride, sweep: they depend "
+    "on the speeds, the duration and the time step given to the command)",
+    "the command-line options of each command (checked by the command before it runs)",
+)
+
+
+def carbody_checks(spec, path) -> list[str]:
+    """The checks of the carbody model that need no solution, as the commands make them: the
+    section a Timoshenko or shell model needs, the shell mesh against the memory budget, a
+    modal-data file read whole; then the list of what is not checked. Raises InputError."""
+    from .carbody_models import ModesRequest, check_shell_mesh, lateral_offsets, shell_carbody, use_half
+    from .errors import InputError, Problem
+    from .modal_file import file_modes
+    from .vehicle_file import station_points
+
+    req = ModesRequest.from_file(spec, path)
+    lines = []
+    try:
+        if req.source in ("timoshenko", "shell") and spec.carbody.section is None:
+            raise ValueError(f"the {req.source} model needs a [carbody.section] table")
+        if req.source == "shell" and req.mesh_file is None:
+            carbody = shell_carbody(spec, path)
+            n = check_shell_mesh(carbody, req.mesh_size, use_half(carbody, req.symmetry, path))
+            lines.append(f"shell mesh: about {n:,} DOFs solved, within the memory budget")
+        if req.source == "file":
+            cb = spec.carbody
+            basis, report = file_modes(
+                req.path,
+                length=cb.length_m,
+                points=station_points(spec),
+                damping_ratio=cb.structural_damping_ratio,
+                offsets=lateral_offsets(spec),
+                **dict(req.file_options),
+            )
+            lines.append(
+                f"modal-data file {req.path}: {basis.n_modes} vertical modes "
+                + ", ".join(f"{lab} {f:.3f} Hz" for lab, f in zip(basis.labels, basis.f_hz, strict=True))
+            )
+    except (ValueError, FileNotFoundError) as exc:
+        raise InputError(
+            path, [Problem("carbody.modes", str(exc).removeprefix(f"{path}: "), has_value=False)]
+        ) from None
+    return lines + ["not checked here: " + item for item in NOT_CHECKED]
+
+
 def check(path) -> tuple[str, list[str]]:
     """(kind, lines) of a valid file: 'vehicle', 'study' or 'calibration', and one line per resolved value.
 
@@ -91,7 +142,7 @@ def check(path) -> tuple[str, list[str]]:
         kind = "vehicle"
         _, spec = read_vehicle_file(p)
         values = spec.model_dump(exclude_none=True)
-        extra = []
+        extra = carbody_checks(spec, p)
     tags = provenance_tags(p.read_text(encoding="utf-8-sig"))
     given = {k for k, _ in _flatten(raw)}
     lines = []

@@ -581,9 +581,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     pr.add_argument(
         "--symmetry",
-        default="auto",
+        default=None,
         choices=("auto", "half", "full"),
-        help="shell: the half model (symmetric modes) where the carbody is symmetric, always, or never",
+        help="shell: the half model (symmetric modes) where the carbody is symmetric, always, or never "
+        "(default: the file's [carbody.modes] symmetry, else auto)",
     )
 
     pd = command("design", "absorber designs for an equipment's mounts", _cmd_design, "out/design")

@@ -24,6 +24,11 @@ def _one_thread(budget_gb: float | None = None):
     The cases' matrices are small (tens of states); threaded BLAS only adds overhead there and
     oversubscribes the cores that the other workers use.
     """
+    import signal
+
+    # a forked worker inherits the command's handler, which turns SIGTERM into an exception
+    # that the pool would hand back as a case's result: a worker told to stop, stops
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
     for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ[var] = "1"  # for BLAS libraries loaded later
     if budget_gb is not None:

@@ -425,14 +425,18 @@ def shell_mode_shape(mesh, name: str, path, title: str, scale_share: float = 0.0
     U = np.asarray(mesh.point_data[name])
     span = float(np.ptp(pts[:, 0]))
     amp = np.abs(U).max()
-    X = pts + (scale_share * span / amp if amp > 0 else 0.0) * U
-    w = U[:, 2][quads].mean(axis=1)
+    factor = scale_share * span / amp if amp > 0 else 0.0
+    X = pts + factor * U
+    w = U[:, 2][quads].mean(axis=1) / (amp if amp > 0 else 1.0)  # share of the largest displacement
     lim = np.abs(w).max() or 1.0
-    fig = plt.figure(figsize=(9.0, 4.6))
+    fig = plt.figure(figsize=(9.6, 4.6))
     ax = fig.add_subplot(projection="3d")
     cmap = plt.get_cmap("coolwarm")
-    poly = Poly3DCollection(X[quads], facecolors=cmap(0.5 + 0.5 * w / lim), edgecolors="none", linewidths=0)
+    norm = plt.Normalize(-lim, lim)
+    poly = Poly3DCollection(X[quads], facecolors=cmap(norm(w)), edgecolors="none", linewidths=0)
     ax.add_collection3d(poly)
+    bar = fig.colorbar(plt.cm.ScalarMappable(norm=norm, cmap=cmap), ax=ax, shrink=0.6, pad=0.08)
+    bar.set_label("vertical displacement / largest displacement [-]")
     for i, lo, hi in (
         (0, X[:, 0].min(), X[:, 0].max()),
         (1, X[:, 1].min(), X[:, 1].max()),
@@ -445,5 +449,8 @@ def shell_mode_shape(mesh, name: str, path, title: str, scale_share: float = 0.0
     ax.set_xlabel("ξ [m]")
     ax.set_ylabel("y [m]")
     ax.set_zlabel("z [m]")
-    ax.set_title(f"{title}\n(displacements magnified; colour: vertical displacement)", fontsize=10)
+    ax.set_title(
+        f"{title}\n(largest displacement drawn as {100 * scale_share:g} % of the length; colour: vertical displacement)",
+        fontsize=10,
+    )
     _save(fig, path)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 
@@ -17,7 +18,7 @@ from reduction.shell_modes import solve_shell
 from . import plots
 from .carbody_models import check_shell_mesh, shell_carbody, timoshenko_beam, use_half
 from .output import write_csv, write_json
-from .vehicle_file import load_vehicle
+from .vehicle_file import read_vehicle_file
 
 
 def _beam_study(case, model: str, levels: int, start: int):
@@ -157,17 +158,20 @@ def _shell_study(case, levels: int, mesh_size: float, symmetry: str = "auto"):
 
 
 def refine(
-    vehicle, model: str, levels: int, start: int, mesh_size: float, out: Path, symmetry: str = "auto"
+    vehicle, model: str, levels: int, start: int, mesh_size: float, out: Path, symmetry: str | None = None
 ) -> dict:
     """Run the study, write refine.csv / refine.png / refine.json, return the result;
-    ``symmetry`` (shell): the half model where the carbody allows (auto), always, or never."""
+    ``symmetry`` (shell): the half model where the carbody allows (auto), always, or never
+    (default: the file's ``[carbody.modes] symmetry``)."""
     if levels < (3 if model == "shell" else 2):
         raise ValueError(f"--levels must be at least {3 if model == 'shell' else 2}, got {levels}")
     if start < 1:
         raise ValueError(f"--start must be a positive element count, got {start}")
     if model not in ("eb", "timoshenko", "shell"):
         raise ValueError(f"--model must be eb, timoshenko or shell, got {model!r}")
-    case = load_vehicle(vehicle)
+    path, spec = read_vehicle_file(vehicle)  # the file's own modes are not solved: not used here
+    case = SimpleNamespace(spec=spec, path=path, name=spec.case.name or path.stem)
+    symmetry = symmetry or spec.carbody.modes.symmetry or "auto"
     if model == "shell":
         result, rows, h, errors, table, summary = _shell_study(case, levels, mesh_size, symmetry)
     else:

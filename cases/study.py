@@ -377,6 +377,17 @@ def read_written(path: Path) -> dict:
     return done
 
 
+def plot_axis(axes: dict) -> str:
+    """The axis the study's plots run along: the numeric axis (not the seed) with the most
+    values, else the first; the other axes make one line each."""
+    numeric = [
+        a
+        for a, values in axes.items()
+        if a != "seed" and all(isinstance(v, int | float) and not isinstance(v, bool) for v in values)
+    ]
+    return max(numeric, key=lambda a: len(axes[a])) if numeric else next(iter(axes))
+
+
 def run_study(study: Study, out_dir, *, executor=None, progress=True, retry_failed=False) -> StudyResult:
     """Run every case not yet in ``out_dir/cases.jsonl`` through ``executor`` (default: in process).
 
@@ -480,7 +491,7 @@ def write_results(study: Study, result: StudyResult, fmt: str = "csv") -> list[P
         files.append(atomic_write(out / "results.parquet", lambda p: pq.write_table(table, p)))
     else:
         raise ValueError(f"--format must be csv or parquet, got {fmt!r}")
-    x_axis = next(iter(study.axes))
+    x_axis = plot_axis(study.axes)
     for col in study.plots:
         if not any(col in r for r in rows):
             continue

@@ -140,8 +140,10 @@ def discretisation_error(h, f) -> dict:
     dict
         ``rel_error`` (f_finest − f_converged) / f_converged [-] estimated, ``converged_hz``,
         ``observed_rate`` (NaN where not observed) and ``method``: Richardson extrapolation
-        with the observed rate where three levels converge monotonically; else a cautious
-        bound from the last mesh halving with a rate of 0.5 assumed (2.4 times its change).
+        of the last mesh halving with the observed rate where three levels converge
+        monotonically, the rate held within [:data:`CAUTIOUS_RATE`, :data:`HIGHEST_RATE`]
+        (levels not yet in the asymptotic range can show any rate); without an observed rate,
+        the cautious one (2.4 times the last change).
 
     Examples
     --------
@@ -150,27 +152,28 @@ def discretisation_error(h, f) -> dict:
     (2.0, 10.0)
     """
     h, f = np.asarray(h, float), np.asarray(f, float)
-    if h.size >= 3:
-        r = richardson(h, f)
-        if np.isfinite(r["observed_rate"]):
-            ext = r["extrapolated"]
-            method = f"Richardson extrapolation of {h.size} levels, observed rate {r['observed_rate']:.2f}"
-            return {
-                "rel_error": float((f[-1] - ext) / ext),
-                "converged_hz": float(ext),
-                "observed_rate": r["observed_rate"],
-                "method": method,
-            }
     r = h[-2] / h[-1]
-    ext = f[-1] - (f[-2] - f[-1]) / (r**CAUTIOUS_RATE - 1)
+    rate = float("nan")
+    if h.size >= 3:
+        rate = richardson(h, f)["observed_rate"]
+    used = CAUTIOUS_RATE if not np.isfinite(rate) else float(np.clip(rate, CAUTIOUS_RATE, HIGHEST_RATE))
+    ext = f[-1] + (f[-1] - f[-2]) / (r**used - 1)
+    if not np.isfinite(rate):
+        method = f"no monotone convergence observed: a rate of {CAUTIOUS_RATE} assumed (cautious)"
+    elif used != rate:
+        method = f"Richardson extrapolation of {h.size} levels, observed rate {rate:.2f} taken as {used:g}"
+    else:
+        method = f"Richardson extrapolation of {h.size} levels, observed rate {rate:.2f}"
     return {
         "rel_error": float((f[-1] - ext) / ext),
         "converged_hz": float(ext),
-        "observed_rate": float("nan"),
-        "method": f"no monotone convergence observed: a rate of {CAUTIOUS_RATE} assumed (cautious)",
+        "observed_rate": float(rate),
+        "method": method,
     }
 
 
 #: The convergence rate assumed where none is observed: slower than any seen for the shell (1.2
 #: with openings), so that the estimate errs on the large side.
 CAUTIOUS_RATE = 0.5
+#: The fastest rate an estimate takes: Q9 elements converge at 4 in frequency on smooth shells.
+HIGHEST_RATE = 4.0

@@ -362,8 +362,16 @@ def test_compare_states_what_the_openings_cost(tmp_path):
     assert o["openings"] == 2 * (12 + 2)
     assert o["change_vs_closed"] == pytest.approx(o["shell_hz"] / o["closed_shell_hz"] - 1, rel=1e-12)
     assert o["change_vs_closed"] < -0.04 and o["change_vs_timoshenko"] < -0.04
+    # both shells' estimated discretisation errors, and the effect between converged estimates
+    assert o["shell_error_rel"] > 0 and o["closed_shell_error_rel"] > 0
+    conv = (o["shell_hz"] / (1 + o["shell_error_rel"])) / (
+        o["closed_shell_hz"] / (1 + o["closed_shell_error_rel"])
+    ) - 1
+    assert o["change_vs_closed_converged"] == pytest.approx(conv, rel=1e-12)
     md = (tmp_path / "c" / "compare.md").read_text()
     assert "28 window and door openings lower the shell's VERT-BEND-1" in md
+    assert "from the estimated converged frequencies the openings' effect is" in md
+    assert "estimated discretisation error" in md
     # the report shows the shell's deformed shape of each vertical mode it kept
     assert "![VERT-BEND-1](compare_shell_VERT-BEND-1.png)" in md
     assert (tmp_path / "c" / "compare_shell_VERT-BEND-1.png").stat().st_size > 10_000
@@ -456,3 +464,103 @@ def test_the_shifted_factor_built_from_triangles_solves_the_shifted_system(metho
     b = np.random.default_rng(3).standard_normal(m.n_dofs)
     x = factorize_shifted(m.stiffness, m.mass, sigma, method).solve(b)
     assert np.linalg.norm(A @ x - b) < 1e-8 * np.linalg.norm(b)
+
+
+def test_refine_follows_the_first_torsion_mode_on_the_files_full_model(tmp_path):
+    import json
+
+    text = (resources.files("cases") / "vehicles" / "paper_set_a.toml").read_text()
+    text = text.replace('source = "eb"', 'source = "shell"').replace("n_elements = 32", 'symmetry = "full"')
+    (tmp_path / "v.toml").write_text(text)
+    out = tmp_path / "r"
+    assert (
+        main(
+            [
+                "refine",
+                str(tmp_path / "v.toml"),
+                "--model",
+                "shell",
+                "--levels",
+                "3",
+                "--mesh-size",
+                "2.5",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
+    r = json.loads((out / "refine.json").read_text())
+    assert r["half_model"] is False  # the file's symmetry = "full", not the option's default
+    torsion = [row["torsion_1_hz"] for row in r["levels"]]
+    # the box's first torsion (14.29 Hz at 0.625 m; 14.36 Hz by an independent shell code)
+    assert all(t is not None for t in torsion) and torsion[-1] == pytest.approx(14.29, rel=0.01)
+
+
+def test_the_shells_first_torsion_mode_is_labelled_so():
+    from cases.carbody_models import shell_carbody
+
+    case = load_vehicle("paper_set_a")
+    sm = solve_shell(assemble_shell(shell_carbody(case.spec, case.path), 0.625), 12)
+    ident = sm.identification
+    k = ident.find("TORSION-1")
+    assert len(k) == 1 and ident.f_hz[k[0]] == pytest.approx(14.29, rel=2e-3)  # assembled at the file's EI
+    assert ident.twist_share[k[0]] > 0.5 and ident.beam_fraction[k[0]] < 0.8  # warping: not a plane section
+
+
+# --- the shell says how good it is ---------------------------------------------------------------
+
+
+def test_the_shipped_shell_is_within_its_stated_tolerance_and_says_so():
+    from cases.vehicle_file import describe_carbody_model
+
+    case = load_vehicle("shell_with_openings")
+    est = case.vehicle.carbody.modes.source["discretisation"]["modes"]
+    assert set(est) == set(case.vehicle.carbody.modes.labels)
+    assert 0 < est["VERT-BEND-1"]["rel_error"] < 0.003  # within 0.3 % of converged
+    assert np.isfinite(est["VERT-BEND-1"]["observed_rate"])  # three levels converging
+    described = describe_carbody_model(case)
+    assert described["discretisation"]["modes"]["VERT-BEND-1"] == est["VERT-BEND-1"]
+    assert any(
+        "VERT-BEND-1: estimated discretisation error +0." in n for n in described["discretisation_notes"]
+    )
+
+
+def test_a_coarse_shell_warns_and_its_estimate_does_not_understate_the_error(tmp_path):
+    from cases.carbody_models import DiscretisationWarning
+
+    (tmp_path / "v.toml").write_text(TEXT)  # 0.625 m
+    with pytest.warns(
+        DiscretisationWarning,
+        match="VERT-BEND-1: estimated discretisation error .* ABOVE the 0.5 % tolerance",
+    ):
+        coarse = load_vehicle(tmp_path / "v.toml")
+    e = coarse.vehicle.carbody.modes.source["discretisation"]["modes"]["VERT-BEND-1"]["rel_error"]
+    fine = load_vehicle("shell_with_openings")  # 0.15625 m and its own estimate
+    f_fine = fine.vehicle.carbody.modes.f_hz[0]
+    converged = f_fine / (
+        1 + fine.vehicle.carbody.modes.source["discretisation"]["modes"]["VERT-BEND-1"]["rel_error"]
+    )
+    actual = coarse.vehicle.carbody.modes.f_hz[0] / converged - 1
+    assert actual > 0.01 and e >= 0.9 * actual  # 1.4 % high; the estimate errs on the large side
+
+
+def test_the_discretisation_estimate_is_exact_for_a_power_law_and_cautious_otherwise():
+    from reduction.refine import CAUTIOUS_RATE, discretisation_error
+
+    h = np.array([0.8, 0.4, 0.2])
+    for p in (1.2, 2.0, 3.5):  # f = 10 (1 + 0.3 h^p): exact
+        e = discretisation_error(h, 10.0 * (1 + 0.3 * h**p))
+        assert e["observed_rate"] == pytest.approx(p, rel=1e-9) and e["converged_hz"] == pytest.approx(
+            10.0, rel=1e-12
+        )
+    # not yet asymptotic (rate 0.1 seen): the rate is held at the cautious one, not extrapolated far
+    slow = discretisation_error(h, 10.0 * (1 + 0.3 * h**0.1))
+    last = 10.0 * 0.3 * (0.4**0.1 - 0.2**0.1)
+    assert slow["rel_error"] == pytest.approx(last / (2**CAUTIOUS_RATE - 1) / slow["converged_hz"], rel=1e-9)
+    # two levels only, or levels that do not converge monotonically: the cautious rate
+    for levels, f in ((h[1:], [10.2, 10.1]), (h, [10.0, 10.3, 10.1])):
+        e = discretisation_error(levels, f)
+        change = f[-2] - f[-1]
+        assert not np.isfinite(e["observed_rate"])
+        assert e["rel_error"] == pytest.approx(change / (2**0.5 - 1) / e["converged_hz"])

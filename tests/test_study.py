@@ -265,3 +265,14 @@ def test_an_edited_study_reruns_what_changed_and_keeps_the_rest(tmp_path):
     # an edited setting reruns too
     study.write_text(body.replace("duration_s = 10.0", "duration_s = 12.0"))
     assert run_study(load_study(study), out, progress=False).ran == 4
+
+
+def test_the_plots_run_along_the_numeric_axis():
+    from cases.study import plot_axis
+
+    assert (
+        plot_axis({"mount": ["original", "three_element"], "mesh_size_m": [1.25, 0.625, 0.3125]})
+        == "mesh_size_m"
+    )
+    assert plot_axis({"speed_kmh": [200.0, 300.0], "seed": [1, 2, 3], "mount": ["a", "b"]}) == "speed_kmh"
+    assert plot_axis({"mount": ["a", "b"]}) == "mount"
