@@ -81,7 +81,7 @@ def carbody_checks(spec, path) -> list[str]:
             lines.append(f"shell mesh: about {n:,} DOFs solved, within the memory budget")
         if req.source == "file":
             cb = spec.carbody
-            basis, report = file_modes(
+            basis, _ = file_modes(
                 req.path,
                 length=cb.length_m,
                 points=station_points(spec),
