@@ -258,7 +258,7 @@ def _beam_count(req: ModesRequest) -> int:
     return BEAM_MODES_FOR_LIMIT if req.max_frequency_hz is not None else req.n_modes
 
 
-def compute_modes(spec, path, req: ModesRequest, points: dict, *, cache=True, where=None):
+def compute_modes(spec, path, req: ModesRequest, points: dict, *, cache=True, where=None, progress=False):
     """The carbody modes ``req`` asks for, sampled at ``points`` (named ξ [m]); (basis, info).
 
     ``cache``: True for the modal cache folder, False for none, or any object with the
@@ -267,7 +267,7 @@ def compute_modes(spec, path, req: ModesRequest, points: dict, *, cache=True, wh
     ``info``: ``dofs``, ``seconds`` (build and solve, 0 from the cache), ``cached``, and for the
     shell ``identification``, ``shell_modes`` and ``shell_model`` (when computed here), for a
     file ``file_report``. ``where`` names what asked for the mode count in a refusal (default:
-    the file's ``carbody.modes``).
+    the file's ``carbody.modes``). ``progress``: a progress bar over the shell's solves.
     """
     cb = spec.carbody
     L, EI, zeta = cb.length_m, cb.bending_stiffness_n_m2, cb.structural_damping_ratio
@@ -305,7 +305,7 @@ def compute_modes(spec, path, req: ModesRequest, points: dict, *, cache=True, wh
         }
 
         def build():
-            return _fe_modes(ref, path, req, points, offsets, info)
+            return _fe_modes(ref, path, req, points, offsets, info, progress)
 
         if cache is not False and req.mesh_file is None:
             store = ModalCache(cache_folder()) if cache is True else cache
@@ -315,7 +315,10 @@ def compute_modes(spec, path, req: ModesRequest, points: dict, *, cache=True, wh
         else:
             basis = build()
         scale = float(np.sqrt(EI / EI_REF))
-        basis = replace(basis, f_hz=basis.f_hz * scale, source={**basis.source, "frequency_scale": scale})
+        source = {**basis.source, "frequency_scale": scale}
+        if "identification" in source:  # its sentence, written at EI_REF, at the file's EI
+            source["identification"] = _scaled_hz(source["identification"], scale)
+        basis = replace(basis, f_hz=basis.f_hz * scale, source=source)
         if "identification" in info:  # solved here at EI_REF: its frequencies scale the same way
             ident = info["identification"]
             info["identification"] = replace(ident, f_hz=ident.f_hz * scale)
@@ -334,7 +337,19 @@ def compute_modes(spec, path, req: ModesRequest, points: dict, *, cache=True, wh
     return basis, info
 
 
-def _fe_modes(spec, path, req, points, offsets, info) -> ModalBasis:
+def _scaled_hz(text: str, scale: float) -> str:
+    """``text`` with every frequency written as "<number> Hz" multiplied by ``scale``, to the
+    same number of decimals."""
+    import re
+
+    def one(m):
+        digits = len(m.group(1).partition(".")[2])
+        return f"{float(m.group(1)) * scale:.{digits}f} Hz"
+
+    return re.sub(r"(\d+(?:\.\d+)?) Hz", one, text)
+
+
+def _fe_modes(spec, path, req, points, offsets, info, progress=False) -> ModalBasis:
     cb = spec.carbody
     zeta = cb.structural_damping_ratio
     if req.source == "eb":
@@ -357,15 +372,26 @@ def _fe_modes(spec, path, req, points, offsets, info) -> ModalBasis:
         half = use_half(carbody, req.symmetry, path)
         check_shell_mesh(carbody, req.mesh_size, half, f"{path}: carbody.modes: ")
         fe = assemble_shell(carbody, req.mesh_size, half=half)
-    sm = solve_shell(fe, n_solve)
-    info.update(identification=sm.identification, shell_modes=sm, shell_model=fe)
-    basis = shell_modal_basis(fe, sm, points=points, offsets=offsets, damping_ratio=zeta)
-    if req.mesh_file is not None:
-        estimate = {"method": "none: a mesh read from a file is not coarsened here"}
-    else:
-        estimate = shell_discretisation(
-            carbody, req.mesh_size, half, basis.labels, sm.identification, n_solve
-        )
+    from tqdm import tqdm
+
+    with tqdm(
+        total=1 if req.mesh_file else 3,
+        desc=f"shell solves ({fe.n_solved:,} DOFs)",
+        leave=False,
+        disable=not progress,
+    ) as bar:
+        sm = solve_shell(fe, n_solve)
+        bar.update()
+        info.update(identification=sm.identification, shell_modes=sm, shell_model=fe)
+        basis = shell_modal_basis(fe, sm, points=points, offsets=offsets, damping_ratio=zeta)
+        if req.mesh_file is not None:
+            estimate = {"method": "none: a mesh read from a file is not coarsened here"}
+        else:
+            bar.set_description("coarser shells for the error estimate")
+            fine = (fe.n_solved, sm.identification)
+            estimate = shell_discretisation(
+                carbody, req.mesh_size, half, basis.labels, fine, n_solve, bar.update
+            )
     return replace(basis, source={**basis.source, "discretisation": estimate})
 
 
@@ -377,38 +403,47 @@ class DiscretisationWarning(UserWarning):
     """A shell result whose estimated discretisation error exceeds :data:`SHELL_ERROR_TOL`."""
 
 
-def shell_discretisation(carbody, h: float, half: bool, labels, ident, n_solve: int) -> dict:
+def shell_discretisation(carbody, h: float, half: bool, labels, fine, n_solve: int, done=None) -> dict:
     """Estimated discretisation error of the kept shell modes' frequencies, from two coarser
-    solves of the same model (element sizes 2h and 4h, a sixteenth and a quarter of the DOFs):
-    ``{"method", "mesh_sizes_m", "modes": {label: {"f_hz" per level, "rel_error", ...}}}``
-    (frequencies at the solve's EI; the relative errors do not depend on it)."""
+    solves of the same model (nominal element sizes 2h and 4h).
+
+    ``fine`` is ``(DOFs solved, identification)`` of the solve at ``h``. The openings fix some
+    mesh lines, so a coarser nominal size coarsens by less: each level's effective size is
+    h·√(DOFs at h / its DOFs), and a level with the DOFs of a finer one (the same mesh) is left
+    out. Returns ``{"method", "mesh_size_m", "modes": {label: {"mesh_sizes_m", "f_hz",
+    "rel_error", "converged_hz", "observed_rate", "method"}}}`` (frequencies at the solve's EI:
+    the relative errors do not depend on it). ``done`` is called after each coarser solve."""
     from reduction.refine import discretisation_error
 
-    sizes = [4 * h, 2 * h, h]
-    idents = []
-    for size in sizes[:2]:
+    levels = []  # (DOFs, identification), coarse to fine
+    for size in (4 * h, 2 * h):
         try:
-            idents.append(solve_shell(assemble_shell(carbody, size, half=half), n_solve).identification)
+            fe = assemble_shell(carbody, size, half=half)
+            levels.append((fe.n_solved, solve_shell(fe, n_solve).identification))
         except ValueError:  # a mesh too coarse to build or identify: one level fewer
-            idents.append(None)
-    idents.append(ident)
+            pass
+        if done is not None:
+            done()
+    levels.append(fine)
+    distinct = [lv for k, lv in enumerate(levels) if all(lv[0] != later[0] for later in levels[k + 1 :])]
+    n_fine = fine[0]
     modes = {}
     for lab in labels:
-        levels = [
-            (sz, i.f_hz[i.find(lab)[0]])
-            for sz, i in zip(sizes, idents, strict=True)
-            if i is not None and i.find(lab)
-        ]
-        if len(levels) < 2 or levels[-1][0] != h:
-            modes[lab] = {"rel_error": None, "method": f"{lab} is not found at a coarser mesh"}
+        found = [(h * np.sqrt(n_fine / n), i.f_hz[i.find(lab)[0]]) for n, i in distinct if i.find(lab)]
+        if len(found) < 2 or not fine[1].find(lab):
+            modes[lab] = {"rel_error": None, "method": f"{lab} is not found on a coarser mesh"}
             continue
-        hs, fs = zip(*levels, strict=True)
+        hs, fs = zip(*found, strict=True)
         modes[lab] = {
-            "mesh_sizes_m": list(hs),
-            "f_hz": [float(f) for f in fs],
+            "mesh_sizes_m": [float(x) for x in hs],
+            "f_hz": [float(x) for x in fs],
             **discretisation_error(hs, fs),
         }
-    return {"method": "two coarser solves (2h, 4h) of the same shell", "mesh_size_m": h, "modes": modes}
+    return {
+        "method": "two coarser solves of the same shell (nominal sizes 2h, 4h; effective sizes from their DOFs)",
+        "mesh_size_m": h,
+        "modes": modes,
+    }
 
 
 def discretisation_notes(basis: ModalBasis, tol: float = SHELL_ERROR_TOL) -> list[str]:
@@ -440,7 +475,16 @@ def discretisation_notes(basis: ModalBasis, tol: float = SHELL_ERROR_TOL) -> lis
 
 
 def carbody_modes(
-    spec, path, model=None, *, n_modes=None, n_elements=None, mesh_size=None, symmetry=None, mesh_file=None
+    spec,
+    path,
+    model=None,
+    *,
+    n_modes=None,
+    n_elements=None,
+    mesh_size=None,
+    symmetry=None,
+    mesh_file=None,
+    progress=False,
 ):
     """Modes of a vehicle file's carbody (``spec`` read from ``path``; not through the cache);
     (ModalBasis, info).
@@ -466,7 +510,7 @@ def carbody_modes(
         given.update(n_modes=n_modes, max_frequency_hz=None)
     req = replace(req, **{k: v for k, v in given.items() if v is not None})
     where = "--n-modes" if n_modes is not None else f"{path}: carbody.modes"
-    return compute_modes(spec, path, req, station_points(spec), cache=False, where=where)
+    return compute_modes(spec, path, req, station_points(spec), cache=False, where=where, progress=progress)
 
 
 def with_modes(case, basis: ModalBasis):

@@ -88,6 +88,7 @@ def _cmd_modes(args) -> int:
         mesh_size=args.mesh_size,
         symmetry=args.symmetry,
         mesh_file=args.mesh,
+        progress=not args.quiet,
     )
     with OutputFolder(args.out) as tmp:
         pngs = _write_modes(tmp, basis, info, f"{name}, {model}")
@@ -711,6 +712,7 @@ def build_parser() -> argparse.ArgumentParser:
     pm.add_argument(
         "--mesh", default=None, help="shell from a quadrilateral mesh file (e.g. Gmsh .msh) via meshio"
     )
+    pm.add_argument("--quiet", action="store_true", help="no progress bar")
 
     pc = command("compare", "Euler–Bernoulli vs Timoshenko vs shell carbody", _cmd_compare, "out/compare")
     pc.add_argument("vehicle", help="vehicle file or case name (with a [carbody.section] table)")

@@ -131,7 +131,8 @@ def discretisation_error(h, f) -> dict:
     Parameters
     ----------
     h : array_like
-        Mesh sizes, coarse to fine, with a constant ratio (two or three levels).
+        Element sizes, coarse to fine (any ratios: a shell whose openings fix some mesh lines
+        refines by less than its nominal size says, so its effective sizes are given).
     f : array_like
         The mode's frequency at each level [Hz].
 
@@ -140,10 +141,10 @@ def discretisation_error(h, f) -> dict:
     dict
         ``rel_error`` (f_finest − f_converged) / f_converged [-] estimated, ``converged_hz``,
         ``observed_rate`` (NaN where not observed) and ``method``: Richardson extrapolation
-        of the last mesh halving with the observed rate where three levels converge
-        monotonically, the rate held within [:data:`CAUTIOUS_RATE`, :data:`HIGHEST_RATE`]
-        (levels not yet in the asymptotic range can show any rate); without an observed rate,
-        the cautious one (2.4 times the last change).
+        of the last refinement with the rate p that the three levels show,
+        (f₁ − f₂)/(f₂ − f₃) = (h₁ᵖ − h₂ᵖ)/(h₂ᵖ − h₃ᵖ), held within [:data:`CAUTIOUS_RATE`,
+        :data:`HIGHEST_RATE`] (levels not yet in the asymptotic range can show any rate);
+        without an observed rate (two levels, or no monotone convergence), the cautious one.
 
     Examples
     --------
@@ -152,12 +153,9 @@ def discretisation_error(h, f) -> dict:
     (2.0, 10.0)
     """
     h, f = np.asarray(h, float), np.asarray(f, float)
-    r = h[-2] / h[-1]
-    rate = float("nan")
-    if h.size >= 3:
-        rate = richardson(h, f)["observed_rate"]
+    rate = _observed_rate(h[-3:], f[-3:]) if h.size >= 3 else float("nan")
     used = CAUTIOUS_RATE if not np.isfinite(rate) else float(np.clip(rate, CAUTIOUS_RATE, HIGHEST_RATE))
-    ext = f[-1] + (f[-1] - f[-2]) / (r**used - 1)
+    ext = f[-1] - (f[-2] - f[-1]) * h[-1] ** used / (h[-2] ** used - h[-1] ** used)
     if not np.isfinite(rate):
         method = f"no monotone convergence observed: a rate of {CAUTIOUS_RATE} assumed (cautious)"
     elif used != rate:
@@ -170,6 +168,27 @@ def discretisation_error(h, f) -> dict:
         "observed_rate": float(rate),
         "method": method,
     }
+
+
+def _observed_rate(h, f) -> float:
+    """The rate p of f = f∞ + C hᵖ through three levels (NaN where they do not converge
+    monotonically); beyond [0.05, 12] the nearest end."""
+    from scipy.optimize import brentq
+
+    d1, d2 = f[0] - f[1], f[1] - f[2]
+    if d1 == 0 or d2 == 0 or d1 / d2 <= 0:
+        return float("nan")
+    target = d1 / d2
+
+    def gap(p):
+        return (h[0] ** p - h[1] ** p) / (h[1] ** p - h[2] ** p) - target
+
+    lo, hi = 0.05, 12.0
+    if gap(lo) > 0:  # slower than any rate: not yet asymptotic
+        return lo if target > 1 else float("nan")
+    if gap(hi) < 0:
+        return hi
+    return float(brentq(gap, lo, hi, xtol=1e-12))
 
 
 #: The convergence rate assumed where none is observed: slower than any seen for the shell (1.2

@@ -78,3 +78,46 @@ def test_a_count_the_model_cannot_meet_is_blamed_on_the_option(tmp_path, capsys)
 def test_an_option_the_model_does_not_use_is_refused(tmp_path, capsys, argv, pattern):
     code, _, err = _run(capsys, "modes", "paper_set_a", *argv, "--out", str(tmp_path / "m"))
     assert code == 2 and pattern in err
+
+
+def test_the_modal_files_header_states_the_files_frequencies(tmp_path, capsys):
+    import re
+
+    from cases import load_vehicle
+
+    text = re.sub(
+        r"^mesh_size_m = [\d.]+ ",
+        "mesh_size_m = 1.25 ",
+        resolve("shell_with_openings").read_text(),
+        flags=re.M,
+    )
+    (tmp_path / "v.toml").write_text(text)
+    assert _run(capsys, "modes", str(tmp_path / "v.toml"), "--out", str(tmp_path / "m"))[0] == 0
+    b = load_modal_basis(tmp_path / "m" / "modes.npz")
+    stated = float(re.search(r"VERT-BEND-1 at ([\d.]+) Hz", b.source["identification"]).group(1))
+    assert stated == pytest.approx(b.f_hz[0], abs=1e-4)  # not the reference EI's
+    cached = load_vehicle(tmp_path / "v.toml").vehicle.carbody.modes  # through the modal cache
+    assert float(
+        re.search(r"VERT-BEND-1 at ([\d.]+) Hz", cached.source["identification"]).group(1)
+    ) == pytest.approx(cached.f_hz[0], abs=1e-4)
+
+
+def test_a_speed_beyond_any_railway_is_refused_and_one_beyond_the_spectrum_warned(tmp_path, capsys):
+    code, _, err = _run(capsys, "ride", "paper_set_a", "--speeds", "800", "--out", str(tmp_path / "r"))
+    assert code == 2 and "800 km/h is beyond any railway vehicle" in err
+    code, _, err = _run(
+        capsys,
+        "ride",
+        "paper_set_a",
+        "--speeds",
+        "450",
+        "--track",
+        "german-low",
+        "--duration",
+        "10",
+        "--no-designs",
+        "--quiet",
+        "--out",
+        str(tmp_path / "r"),
+    )
+    assert code == 0 and "beyond the spectrum's range" in err and "warning" in err
