@@ -99,6 +99,11 @@ VEHICLE_CASES = {
         r"bogie.half_wheelbase_m = 9.0 m: must be below bogie.half_distance_m",
     ),
     "mount outside": ("xi_m = 0.0", "xi_m = 20.0", r"equipment\[0\].xi_m = 20.0 m: lies outside the carbody"),
+    "mount outside, rear": (
+        "xi_m = 0.0",
+        "xi_m = -20.0",
+        r"equipment\[0\].xi_m = -20.0 m: lies outside the carbody",
+    ),
     "missing field": ("half_wheelbase_m = 1.25", "", r"bogie.half_wheelbase_m: missing \(m\)"),
     "unknown mode source": (
         'source = "eb"',

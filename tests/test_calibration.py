@@ -110,6 +110,8 @@ def test_a_measured_frf_is_matched_and_an_invisible_parameter_is_reported(tmp_pa
     assert r.parameters["carbody.bending_stiffness_n_m2"]["fitted"] == pytest.approx(2.8525e9, rel=1e-6)
     assert r.targets[0]["achieved"] < 1e-6 < r.targets[0]["start"]
     assert r.unpinned == ["paper.speed_kmh"]  # the model does not depend on it
+    # so it stays where the fit started: at the file's value (the search runs in ln of it)
+    assert r.parameters["paper.speed_kmh"]["fitted"] == pytest.approx(300.0, rel=1e-9)
 
 
 def test_calibrate_writes_a_vehicle_that_loads_back_with_the_fit(tmp_path, capsys):

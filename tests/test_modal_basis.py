@@ -138,7 +138,13 @@ def test_basis_errors(fe):
 
 
 def test_coupling_imports_neither_fem_nor_skfem():
-    code = "import sys, coupling; bad = [m for m in ('fem', 'skfem') if m in sys.modules]; print(bad)"
+    # every module of coupling, imported in a fresh interpreter: none may bring fem or scikit-fem
+    code = (
+        "import importlib, pkgutil, sys, coupling\n"
+        "for m in pkgutil.walk_packages(coupling.__path__, 'coupling.'):\n"
+        "    importlib.import_module(m.name)\n"
+        "print(sorted(m for m in ('fem', 'skfem') if m in sys.modules))"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
 

@@ -191,3 +191,25 @@ def test_iso_weightings_are_zero_at_0_hz_and_refuse_negative_frequencies():
             assert w[0] == 0.0 and w[1] < 1e-15 and w[2] > 0.1  # the band limit's high pass
     with pytest.raises(ValueError, match="not negative"):
         iso_weighting("Wk", [-1.0, 2.0])
+
+
+def test_the_lead_in_is_simulated_and_dropped(set_a):
+    # a single harmonic of track: after the lead-in the response is its steady sinusoid from the
+    # first sample on; without it the vehicle's start from rest shows for seconds
+    from coupling.ride.track import Profile
+
+    model = assemble(set_a.vehicle)
+    lam_m, dx = 25.0, 0.05
+    x = np.arange(0.0, 100 * lam_m, dx)
+    profile = Profile(x, 1e-3 * np.sin(2 * np.pi * x / lam_m), periodic=True)
+    v = 300 / 3.6
+    r = simulate(model, profile, v, 6.0)
+    assert r.t[0] == 0.0 and r.t.size == round(6.0 / 1e-3) + 1
+    a = r.acceleration[list(r.names).index("carbody_centre")]
+    w = 2 * np.pi * v / lam_m
+    basis = np.column_stack([np.sin(w * r.t), np.cos(w * r.t)])
+    late = r.t >= 3.0
+    coef = np.linalg.lstsq(basis[late], a[late], rcond=None)[0]  # the steady sinusoid
+    first = r.t <= 1.0
+    misfit = np.max(np.abs(a[first] - basis[first] @ coef)) / np.hypot(*coef)
+    assert misfit < 1e-2  # 1.7e-3 (e^-5 of the start-up left); 0.6 with no lead-in

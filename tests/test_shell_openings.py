@@ -242,7 +242,8 @@ def test_a_vehicle_on_the_half_model_is_the_vehicle_on_the_full_one(tmp_path):
         frf[sym] = frequency_response(model, np.linspace(0.5, 20, 200), speed_m_s=300 / 3.6).magnitude(
             "carbody_centre"
         )
-    np.testing.assert_allclose(frf["half"], frf["full"], rtol=1e-7)
+    # relative to the peak: at an FRF null a relative tolerance would test round-off alone
+    np.testing.assert_allclose(frf["half"], frf["full"], rtol=0, atol=1e-7 * np.max(frf["full"]))
 
 
 def test_an_opening_on_one_side_keeps_the_full_model(tmp_path):
