@@ -28,9 +28,17 @@ from reduction.io import atomic_write
 from .output import OutputFolder, write_csv, write_json
 
 
+def _file_note(vehicle, command: str) -> None:
+    """The note on the tables ``command`` leaves unread, from the file alone (no solve)."""
+    from .vehicle_file import read_vehicle_file
+
+    _note_unused(read_vehicle_file(vehicle)[1], command)
+
+
 def _cmd_paper(args) -> int:
     from .paper import reproduce
 
+    _file_note(args.case, "paper")
     t0 = time.perf_counter()
     with OutputFolder(args.out) as tmp:
         summary = reproduce(
@@ -50,6 +58,7 @@ def _cmd_paper(args) -> int:
 def _cmd_refine(args) -> int:
     from .refine_cmd import refine
 
+    _file_note(args.vehicle, "refine")
     with OutputFolder(args.out) as tmp:
         result = refine(args.vehicle, args.model, args.levels, args.start, args.mesh_size, tmp, args.symmetry)
     for line in result["table"]:
@@ -65,6 +74,7 @@ def _cmd_modes(args) -> int:
 
     path, spec = read_vehicle_file(args.vehicle)  # the modes are computed once, below
     name = spec.case.name or path.stem
+    _note_unused(spec, "modes")
     model = args.model or spec.carbody.modes.source
     if args.mesh is not None:
         if model != "shell":
@@ -146,6 +156,7 @@ def _write_modes(out: Path, basis, info, title: str = "") -> list[str]:
 def _cmd_compare(args) -> int:
     from .compare import compare
 
+    _file_note(args.vehicle, "compare")
     with OutputFolder(args.out) as tmp:
         result = compare(
             args.vehicle, tmp, mesh_size=args.mesh_size, n_elements=args.elements, progress=not args.quiet
@@ -347,7 +358,18 @@ def _load(args, vehicle):
 
     case = load_vehicle(vehicle, carbody_model=args.carbody_model, modes_file=args.modes)
     _print_file_report(case.modes_info.get("file_report"))
+    _note_unused(
+        case.spec, args.command + (" --method band" if getattr(args, "method", None) == "band" else "")
+    )
     return case
+
+
+def _note_unused(spec, command: str) -> None:
+    from .vehicle_file import unused_note
+
+    note = unused_note(spec, command)
+    if note:
+        print(f"note: {note}")
 
 
 def _print_file_report(report) -> None:
@@ -423,6 +445,7 @@ def _cmd_sweep(args) -> int:
     from .study import load_study, run_study, write_results
 
     study = load_study(args.study, carbody_model=args.carbody_model, modes_file=args.modes)
+    _file_note(study.vehicle, "sweep")
     out = Path(args.out or f"out/sweep/{study.name}")
     if out.exists() and not out.is_dir():
         raise ValueError(f"--out {out}: is a file, not a folder")

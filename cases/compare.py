@@ -95,15 +95,17 @@ def evaluate_model(
 
 
 def compare(
-    vehicle, out: Path, *, mesh_size=None, n_elements=None, n_modes=3, speed_kmh=300.0, progress=False
+    vehicle, out: Path, *, mesh_size=None, n_elements=None, n_modes=3, speed_kmh=None, progress=False
 ) -> dict:
     """Every carbody model of ``vehicle`` side by side; writes compare.json, compare.md and plots.
 
     ``mesh_size`` [m] and ``n_elements``: the shell's and the beams' (default: the file's
-    ``[carbody.modes]``, else the defaults); the shell takes the file's symmetry."""
+    ``[carbody.modes]``, else the defaults); the shell takes the file's symmetry. ``speed_kmh``:
+    the speed of the FRF peaks and the ride (default: the file's ``[paper] speed_kmh``)."""
     from tqdm import tqdm
 
     base = load_vehicle(vehicle)
+    speed_kmh = base.spec.paper.speed_kmh if speed_kmh is None else speed_kmh
     spec, path = base.spec, base.path
     kept = base.vehicle.carbody.modes.n_modes
     own = ModesRequest.from_file(spec, path)

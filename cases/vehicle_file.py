@@ -259,6 +259,45 @@ def load_vehicle(
     )
 
 
+#: The vehicle file's tables that only some commands read, and which those are. (``[paper]``,
+#: the paper's stated values and the case speed, is read by paper and compare only and is
+#: documented so; every shipped file has it.)
+OPTIONAL_TABLES = {
+    "equipment.alternatives": "ride, sweep",
+    "equipment.bounds": "design --method band",
+    "equipment.limits": "design --method band",
+}
+#: What each command reads of them (every command reads the vehicle itself).
+READS = {
+    "paper": set(),
+    "compare": set(),
+    "ride": {"equipment.alternatives"},
+    "sweep": {"equipment.alternatives"},
+    "design": set(),
+    "design --method band": {"equipment.bounds", "equipment.limits"},
+    "modes": set(),
+    "refine": set(),
+}
+
+
+def unused_tables(spec: VehicleFile, command: str) -> list[str]:
+    """The optional tables the file gives that ``command`` does not read (see :data:`READS`)."""
+    given = set()
+    for e in spec.equipment:
+        given |= {f"equipment.{t}" for t in ("alternatives", "bounds", "limits") if getattr(e, t)}
+    return sorted(given - READS[command])
+
+
+def unused_note(spec: VehicleFile, command: str) -> str | None:
+    """One line naming the file's tables that ``command`` leaves unread, and who reads them."""
+    unused = unused_tables(spec, command)
+    if not unused:
+        return None
+    return f"not read by carbody {command}: " + ", ".join(
+        f"[{t}] (read by {OPTIONAL_TABLES[t]})" for t in unused
+    )
+
+
 def speed_m_s(speed_kmh: float) -> float:
     """km/h → m/s, refusing speeds that are not positive."""
     from .conventions import MAX_SPEED_KMH
