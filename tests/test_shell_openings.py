@@ -565,3 +565,26 @@ def test_the_discretisation_estimate_is_exact_for_a_power_law_and_cautious_other
         change = f[-2] - f[-1]
         assert not np.isfinite(e["observed_rate"])
         assert e["rel_error"] == pytest.approx(change / (2**0.5 - 1) / e["converged_hz"])
+
+
+def test_a_rigid_unit_is_read_where_its_mass_is_attached():
+    from coupling import Rigid, assemble, frequency_response
+    from coupling.model.assembly import carbody_rows
+
+    case = load_vehicle("shell_with_openings")
+    v = case.vehicle.with_mount(Rigid())
+    unit = v.equipment[0]
+    model = assemble(v)
+    f = np.linspace(4.0, 20.0, 400)
+    got = frequency_response(model, f, speed_m_s=300 / 3.6, equipment=[unit.name]).magnitude(unit.name)
+    modes = v.carbody.modes
+    station = carbody_rows(modes, model.n_dofs, [unit.xi], [unit.station])[0]
+    centre = carbody_rows(modes, model.n_dofs, [unit.xi])[0]
+    assert np.max(np.abs(station[2:] - centre[2:])) > 1e-3 * np.max(np.abs(centre[2:]))  # a real difference
+    np.testing.assert_allclose(model.equipment_row(unit.name), station, rtol=1e-14, atol=0)
+    from coupling.model.frf import displacement_response
+
+    x = displacement_response(model, f, np.vstack([station, centre]), speed_m_s=300 / 3.6)
+    acc = (2 * np.pi * f) ** 2 * np.abs(x)
+    np.testing.assert_allclose(got, acc[0], rtol=1e-9)  # the station's motion, reported
+    assert np.max(np.abs(acc[1] / acc[0] - 1)) > 1e-3  # not the centre line's

@@ -406,8 +406,8 @@ class BandProblem:
         rows[: len(self.points), :nc] = at_points
         units = np.zeros((len(eq), n))
         for j, e in enumerate(eq):
-            if e.is_rigid:  # moves with its carbody point
-                units[j, :nc] = carbody_rows(model.vehicle.carbody.modes, nc, [e.xi])[0]
+            if e.is_rigid:  # moves with the station its mass is attached at
+                units[j, :nc] = carbody_rows(model.vehicle.carbody.modes, nc, [e.xi], [e.station])[0]
             else:
                 units[j, model.dof_index(f"{e.name} bounce")] = 1.0
         stations = np.zeros_like(units)

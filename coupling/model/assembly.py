@@ -66,10 +66,12 @@ class VehicleModel:
         return self.dofs.index(label)
 
     def equipment_row(self, name: str) -> np.ndarray:
-        """Row mapping q to the vertical displacement of equipment ``name``, shape (n,)."""
+        """Row mapping q to the vertical displacement of equipment ``name``, shape (n,); a rigidly
+        fixed unit moves with the station its mass is attached at (on a 3-D carbody the mean
+        of its left and right points, as in the assembly)."""
         unit = self.vehicle.unit(name)
         if unit.is_rigid:
-            return self.carbody_row(unit.xi)[0]
+            return carbody_rows(self.vehicle.carbody.modes, self.n_dofs, [unit.xi], [unit.station])[0]
         row = np.zeros(self.n_dofs)
         row[self.dof_index(f"{name} bounce")] = 1.0
         return row
