@@ -12,7 +12,7 @@ from fem.shell import assemble_shell
 from reduction import euler_bernoulli_modes, refinement_study
 from reduction.analytical import timoshenko_free_free_hz
 from reduction.identify import mac
-from reduction.refine import fitted_rate, richardson
+from reduction.refine import discretisation_error, fitted_rate
 from reduction.shell_modes import solve_shell
 
 from . import plots
@@ -122,17 +122,24 @@ def _shell_study(case, levels: int, mesh_size: float, symmetry: str = "auto"):
         )
     result = {"case": case.name, "model": "shell", "half_model": half, "levels": rows, "richardson": {}}
     errors = {}
+    # effective element sizes from the DOFs: the openings fix some mesh lines, so a halved
+    # nominal size refines by less (the same rule as every shell result's error estimate)
+    n = np.array([r["n_dofs"] for r in rows], dtype=float)
+    h_eff = hs[-1] * np.sqrt(n[-1] / n)
+    for row, he in zip(rows, h_eff, strict=True):
+        row["effective_size_m"] = float(he)
     for lab in labels:
         fs = [r[f"{lab.lower().replace('-', '_')}_hz"] for r in rows]
         if any(f is None for f in fs):
             result["richardson"][lab] = None  # identification refused at some level
             continue
-        r = richardson(hs, fs)
-        err = np.abs(r["rel_error"])
+        r = discretisation_error(h_eff, fs)
+        err = np.abs(np.asarray(fs) / r["converged_hz"] - 1)
         result["richardson"][lab] = {
             "observed_rate": r["observed_rate"],
-            "extrapolated_hz": r["extrapolated"],
-            "fitted_rate": fitted_rate(hs[:-1], err[:-1], 1e-12),
+            "extrapolated_hz": r["converged_hz"],
+            "method": r["method"],
+            "fitted_rate": fitted_rate(h_eff[:-1], err[:-1], 1e-12),
         }
         errors[f"{lab} (observed rate {r['observed_rate']:.2f})"] = err
     keys = [f"{lab.lower().replace('-', '_')}_hz" for lab in labels]
