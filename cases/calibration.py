@@ -502,10 +502,19 @@ def write_outputs(cal: Calibration, result: CalibrationResult, out: Path) -> lis
             "the values marked [X] are that fit, not a calibration.",
         ]
     header.append(f"Every other value as in {cal.vehicle_path}, with its provenance.")
+    from .vehicle_file import moved_paths
+
     changes = {
         tuple(parts): (float(result.parameters[p]["fitted"]), tag)
         for parts, p in zip(cal.parts, result.parameters, strict=True)
     }
+    changes.update(
+        moved_paths(
+            validate(VehicleFile, cal.data, cal.vehicle_path, vehicle_rules),
+            cal.vehicle_path,
+            out / "vehicle.toml",
+        )
+    )
     files = [
         write_json(
             out / "calibration.json",

@@ -388,5 +388,20 @@ def write_vehicle_file(case: VehicleCase, path, mounts: dict, note: str, *, forc
         )
         for name, m in mounts.items()
     }
+    changes.update(moved_paths(case.spec, case.path, path))
     header = [note, f"Written by carbody from {case.path}; every other value as there, with its provenance."]
     return write_text(path, edited_text(case.path, changes, header))
+
+
+def moved_paths(spec: VehicleFile, source, target) -> dict:
+    """Edits (as :func:`cases.toml_edit.edited_text` takes them) that keep a file the vehicle
+    names by a relative path (``[carbody.modes] path``) found from the written copy's folder."""
+    rel = spec.carbody.modes.path
+    if rel is None or Path(rel).is_absolute():
+        return {}
+    found = (Path(source).parent / rel).resolve()
+    if Path(target).resolve().parent == Path(source).resolve().parent:
+        return {}
+    return {
+        ("carbody", "modes", "path"): (str(found), "the file the original names, from this file's folder")
+    }

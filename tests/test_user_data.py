@@ -278,3 +278,30 @@ def test_the_memory_budget_is_for_the_whole_study(monkeypatch):
     with make_executor("local", 2) as ex:
         seen = set(ex.map(_budget, range(4)))
     assert {float(x) for x in seen} == {4.0}
+
+
+def test_a_written_vehicle_still_finds_the_modal_file_its_original_names(tmp_path):
+    from cases import load_vehicle
+    from cases.vehicle_file import resolve
+
+    (tmp_path / "in").mkdir()
+    assert main(["modes", "paper_set_a", "--out", str(tmp_path / "in" / "m")]) == 0
+    text = resolve("paper_set_a").read_text().replace('source = "eb"', 'source = "file"')
+    (tmp_path / "in" / "v.toml").write_text(text.replace("n_elements = 32", 'path = "m/modes.npz"'))
+    out = tmp_path / "elsewhere" / "w.toml"
+    assert (
+        main(
+            [
+                "design",
+                str(tmp_path / "in" / "v.toml"),
+                "--write-vehicle",
+                str(out),
+                "--out",
+                str(tmp_path / "d"),
+            ]
+        )
+        == 0
+    )
+    a = load_vehicle(tmp_path / "in" / "v.toml").vehicle.carbody.modes
+    b = load_vehicle(out).vehicle.carbody.modes  # from another folder: the path was made absolute
+    np.testing.assert_array_equal(a.f_hz, b.f_hz)
