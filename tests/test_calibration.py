@@ -375,3 +375,26 @@ def test_the_global_stage_finds_set_a_from_starts_far_off(tmp_path, factors):
         assert r.parameters[path]["fitted"] == pytest.approx(value, rel=5e-4), path
     (tmp_path / "local.toml").write_text(base.replace("[calibration]", "[calibration]\nglobal_samples = 0"))
     assert not Calibration(tmp_path / "local.toml").fit().met  # the stage is what finds it
+
+
+def test_an_frf_targets_tolerance_decides_whether_it_is_met(tmp_path):
+    from coupling import assemble, frequency_response
+
+    f = np.linspace(4.0, 20.0, 161)
+    mag = frequency_response(assemble(load_vehicle("paper_set_a").vehicle), f).magnitude("carbody_centre")
+    (tmp_path / "m.csv").write_text(
+        "f_hz,abs\n" + "\n".join(f"{a:.6f},{b:.6e}" for a, b in zip(f, mag, strict=True))
+    )
+    base = (
+        '[calibration]\nvehicle = "paper_set_a"\nstarts = 1\n\n'
+        '[[parameter]]\npath = "carbody.bending_stiffness_n_m2"\nmin = 1.0e9\nmax = 1.0e10\n\n'
+        '[[target]]\nkind = "frf"\npath = "m.csv"\nband_hz = [4.0, 20.0]\n'
+    )
+    results = {}
+    for name, extra in (("none", ""), ("loose", "tolerance = 1e-3\n"), ("tight", "tolerance = 1e-9\n")):
+        (tmp_path / f"{name}.toml").write_text(base + extra)
+        results[name] = Calibration(tmp_path / f"{name}.toml").fit()
+    # the file's 7 digits leave an RMS log error of about 1e-7
+    assert results["none"].targets[0]["met"] is None and results["none"].met
+    assert results["loose"].targets[0]["met"] is True and results["loose"].met
+    assert results["tight"].targets[0]["met"] is False and not results["tight"].met
