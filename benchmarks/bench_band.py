@@ -17,8 +17,8 @@ from ._timing import best_time
 
 
 def run() -> dict:
-    from cases.band_design import band_problem
-    from cases.vehicle_file import load_vehicle
+    from cases.analyses.band_design import band_problem
+    from cases.build.vehicle_file import load_vehicle
     from coupling.absorber.band import design_band
     from coupling.model.assembly import assemble
     from coupling.ride.indices import psd_response

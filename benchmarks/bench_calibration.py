@@ -11,7 +11,7 @@ import numpy as np
 
 
 def run() -> dict:
-    from cases.calibration import Calibration
+    from cases.analyses.calibration import Calibration
 
     cal = Calibration(resources.files("cases") / "calibrations" / "paper_set_a.toml")
     t0 = time.perf_counter()
@@ -37,8 +37,8 @@ def _shell() -> dict:
     import tempfile
     from pathlib import Path
 
-    from cases.calibration import Calibration
-    from cases.vehicle_file import load_vehicle
+    from cases.analyses.calibration import Calibration
+    from cases.build.vehicle_file import load_vehicle
 
     text = (
         (resources.files("cases") / "vehicles" / "paper_set_a.toml")

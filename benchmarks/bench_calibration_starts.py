@@ -30,7 +30,7 @@ def _starts(seed: int = 2026) -> np.ndarray:
 
 
 def _fit(folder: Path, factors, global_samples=None) -> dict:
-    from cases.calibration import Calibration
+    from cases.analyses.calibration import Calibration
 
     vehicle = (resources.files("cases") / "vehicles" / "paper_set_a.toml").read_text()
     for line, factor in zip(FREE.values(), factors, strict=True):

@@ -12,7 +12,7 @@ import time
 import numpy as np
 
 from cases import load_vehicle
-from cases.absorber_tables import HINF_MUS, TUNING_BAND
+from cases.analyses.absorber_tables import HINF_MUS, TUNING_BAND
 from coupling.absorber import theory as dva
 from coupling.absorber import tuning as D
 from coupling.model.frf import input_vector, output_rows, wheelset_response

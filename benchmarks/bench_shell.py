@@ -64,7 +64,7 @@ def _assembly_ratio():
 
 def _beams():
     from cases import load_vehicle
-    from cases.carbody_models import carbody_modes
+    from cases.build.carbody_models import carbody_modes
 
     from ._timing import best_time
 

@@ -53,7 +53,7 @@ def _fit(rows, key):
 
 
 def _plot(rows, path):
-    from cases.style import plt, save
+    from cases.reports.style import plt, save
 
     fig, axes = plt.subplots(1, 2, figsize=(10.0, 4.2))
     for half, style in ((False, "o-"), (True, "s--")):

@@ -42,8 +42,8 @@ def _time(make, K, M, sigma):
 
 
 def run() -> dict:
-    from cases.carbody_models import shell_carbody
-    from cases.vehicle_file import read_vehicle_file
+    from cases.build.carbody_models import shell_carbody
+    from cases.build.vehicle_file import read_vehicle_file
     from fem.shell import assemble_shell
     from reduction.solvers import PardisoFactor, PardisoPublicFactor, SuperLUFactor, pardiso_available
 

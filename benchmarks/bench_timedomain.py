@@ -14,7 +14,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from cases import load_vehicle
-from cases.ride_cmd import run as ride_run
+from cases.analyses.ride import run as ride_run
 from coupling import assemble
 from coupling.absorber import tuning as D
 from coupling.ride.timedomain import TimeSolver

@@ -1,5 +1,5 @@
 """Vehicle cases (TOML with provenance), the paper reproduction, reports and the CLI."""
 
-from .vehicle_file import VehicleCase, load_vehicle, shipped_cases
+from cases.build.vehicle_file import VehicleCase, load_vehicle, shipped_cases
 
 __all__ = ["VehicleCase", "load_vehicle", "shipped_cases"]

@@ -23,20 +23,19 @@ from pathlib import Path
 
 import numpy as np
 
+from cases.reports.output import OutputFolder, write_csv, write_json
 from reduction.io import atomic_write
-
-from .output import OutputFolder, write_csv, write_json
 
 
 def _file_note(vehicle, command: str) -> None:
     """The note on the tables ``command`` leaves unread, from the file alone (no solve)."""
-    from .vehicle_file import read_vehicle_file
+    from cases.build.vehicle_file import read_vehicle_file
 
     _note_unused(read_vehicle_file(vehicle)[1], command)
 
 
 def _cmd_paper(args) -> int:
-    from .paper import reproduce
+    from cases.analyses.paper import reproduce
 
     _file_note(args.case, "paper")
     t0 = time.perf_counter()
@@ -56,7 +55,7 @@ def _cmd_paper(args) -> int:
 
 
 def _cmd_refine(args) -> int:
-    from .refine_cmd import refine
+    from cases.analyses.refine import refine
 
     _file_note(args.vehicle, "refine")
     with OutputFolder(args.out) as tmp:
@@ -69,8 +68,8 @@ def _cmd_refine(args) -> int:
 
 
 def _cmd_modes(args) -> int:
-    from .carbody_models import carbody_modes
-    from .vehicle_file import read_vehicle_file
+    from cases.build.carbody_models import carbody_modes
+    from cases.build.vehicle_file import read_vehicle_file
 
     path, spec = read_vehicle_file(args.vehicle)  # the modes are computed once, below
     name = spec.case.name or path.stem
@@ -132,9 +131,8 @@ def _write_modes(out: Path, basis, info, title: str = "") -> list[str]:
         return []
     import meshio
 
+    from cases.reports.plots import shell_mode_shape
     from fem.shell import shell_mesh
-
-    from .plots import shell_mode_shape
 
     ident, sm = info["identification"], info["shell_modes"]
     names = [f"mode_{k + 1}_{ident.labels[k]}_{ident.f_hz[k]:.3f}Hz" for k in range(ident.f_hz.size)]
@@ -154,7 +152,7 @@ def _write_modes(out: Path, basis, info, title: str = "") -> list[str]:
 
 
 def _cmd_compare(args) -> int:
-    from .compare import compare
+    from cases.analyses.compare import compare
 
     _file_note(args.vehicle, "compare")
     with OutputFolder(args.out) as tmp:
@@ -215,9 +213,9 @@ def _check_design_options(args) -> None:
 
 
 def _cmd_design_band(args) -> int:
-    from .band_design import BandSettings, console_lines, run_band, write_outputs
-    from .ride_cmd import parse_speeds
-    from .schema import MAX_DURATION_S
+    from cases.analyses.band_design import BandSettings, console_lines, run_band, write_outputs
+    from cases.analyses.ride import parse_speeds
+    from cases.inputs.schema import MAX_DURATION_S
 
     case = _load(args, args.vehicle)
     defaults = BandSettings(speeds_kmh=())
@@ -238,7 +236,7 @@ def _cmd_design_band(args) -> int:
     with OutputFolder(args.out) as out:
         write_outputs(out, case, band, settings)
     if args.write_vehicle:
-        from .vehicle_file import write_vehicle_file
+        from cases.build.vehicle_file import write_vehicle_file
 
         write_vehicle_file(
             case,
@@ -260,16 +258,16 @@ def _cmd_design_band(args) -> int:
 
 
 def _cmd_design(args) -> int:
-    from .absorber_tables import design_rows
-    from .plots import schemes_at_speed
-    from .vehicle_file import describe_carbody_model, speed_m_s
+    from cases.analyses.absorber_tables import design_rows
+    from cases.build.vehicle_file import describe_carbody_model, speed_m_s
+    from cases.reports.plots import schemes_at_speed
 
     _check_design_options(args)
     if args.force and not args.write_vehicle:
         raise ValueError("--force: used only with --write-vehicle")
     if args.write_vehicle:  # refused before the design runs, not after
-        from .toml_edit import check_target
-        from .vehicle_file import resolve
+        from cases.build.vehicle_file import resolve
+        from cases.inputs.toml_edit import check_target
 
         check_target(args.write_vehicle, resolve(args.vehicle), args.force)
     if args.method == "band":
@@ -310,7 +308,7 @@ def _cmd_design(args) -> int:
                 lambda p, o=output: schemes_at_speed(frfs, o, p, args.speed, f"{case.name}: mount designs"),
             )
     if args.write_vehicle:
-        from .vehicle_file import write_vehicle_file
+        from cases.build.vehicle_file import write_vehicle_file
 
         row = next(r for r in rows if r["scheme"] == args.write_scheme)
         mount = _mount_from_row(args.write_scheme, row)
@@ -354,7 +352,7 @@ def _cmd_design(args) -> int:
 
 def _load(args, vehicle):
     """The vehicle with the carbody model of ``--carbody-model`` or ``--modes`` if given."""
-    from .vehicle_file import load_vehicle
+    from cases.build.vehicle_file import load_vehicle
 
     case = load_vehicle(vehicle, carbody_model=args.carbody_model, modes_file=args.modes)
     _print_file_report(case.modes_info.get("file_report"))
@@ -365,7 +363,7 @@ def _load(args, vehicle):
 
 
 def _note_unused(spec, command: str) -> None:
-    from .vehicle_file import unused_note
+    from cases.build.vehicle_file import unused_note
 
     note = unused_note(spec, command)
     if note:
@@ -401,8 +399,8 @@ def _mount_from_row(kind: str, row: dict):
 
 
 def _cmd_ride(args) -> int:
-    from . import ride_cmd as ride
-    from .vehicle_file import describe_carbody_model
+    from cases.analyses import ride
+    from cases.build.vehicle_file import describe_carbody_model
 
     case = _load(args, args.vehicle)
     speeds = ride.parse_speeds(args.speeds)
@@ -441,8 +439,8 @@ def _cmd_ride(args) -> int:
 
 
 def _cmd_sweep(args) -> int:
-    from .executors import make_executor
-    from .study import load_study, run_study, write_results
+    from cases.analyses.executors import make_executor
+    from cases.analyses.study import load_study, run_study, write_results
 
     study = load_study(args.study, carbody_model=args.carbody_model, modes_file=args.modes)
     _file_note(study.vehicle, "sweep")
@@ -465,7 +463,7 @@ def _cmd_sweep(args) -> int:
                 study, out, executor=ex, progress=not args.quiet, retry_failed=args.retry_failed
             )
     except KeyboardInterrupt:
-        from .study import read_written
+        from cases.analyses.study import read_written
 
         done = len(read_written(out / "cases.jsonl"))
         print(
@@ -485,7 +483,7 @@ def _cmd_sweep(args) -> int:
 
 
 def _cmd_calibrate(args) -> int:
-    from .calibration import Calibration, verdict, write_outputs
+    from cases.analyses.calibration import Calibration, verdict, write_outputs
 
     cal = Calibration(args.file)
     result = cal.fit(progress=not args.quiet)
@@ -515,7 +513,7 @@ def _cmd_calibrate(args) -> int:
 
 
 def _cmd_check(args) -> int:
-    from .check_cmd import check
+    from cases.analyses.check import check
 
     kind, lines = check(args.file)
     print(f"{args.file}: a valid {kind} file; resolved values (unit, provenance tag):")
@@ -526,7 +524,7 @@ def _cmd_check(args) -> int:
 
 def carbody_options(parser) -> None:
     """``--carbody-model`` and ``--modes``: the carbody's modes instead of the vehicle file's."""
-    from .carbody_models import MODELS
+    from cases.build.carbody_models import MODELS
 
     g = parser.add_mutually_exclusive_group()
     g.add_argument(
@@ -560,11 +558,10 @@ class _Formatter(argparse.ArgumentDefaultsHelpFormatter):
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from cases.build.carbody_models import MODELS
+    from cases.inputs.schema import TRACKS
     from coupling.absorber.band import OBJECTIVES
     from coupling.absorber.tuning import KINDS
-
-    from .carbody_models import MODELS
-    from .schema import TRACKS
 
     fmt = _Formatter
     p = argparse.ArgumentParser(

@@ -142,7 +142,7 @@ def discretisation_error(h, f) -> dict:
         ``rel_error`` (f_finest − f_converged) / f_converged [-] estimated, ``converged_hz``,
         ``observed_rate`` (NaN where not observed) and ``method``: Richardson extrapolation
         of the last refinement with the rate p that the three levels show,
-        (f₁ − f₂)/(f₂ − f₃) = (h₁ᵖ − h₂ᵖ)/(h₂ᵖ − h₃ᵖ), held within [:data:`CAUTIOUS_RATE`,
+        (f₁ − f₂)/(f₂ − f₃) = (h₁ᵖ − h₂ᵖ)/(h₂ᵖ − h₃ᵖ), held within [:data:`SLOWEST_RATE`,
         :data:`HIGHEST_RATE`] (levels not yet in the asymptotic range can show any rate);
         without an observed rate (two levels, or no monotone convergence), the cautious one.
 
@@ -154,7 +154,7 @@ def discretisation_error(h, f) -> dict:
     """
     h, f = np.asarray(h, float), np.asarray(f, float)
     rate = _observed_rate(h[-3:], f[-3:]) if h.size >= 3 else float("nan")
-    used = CAUTIOUS_RATE if not np.isfinite(rate) else float(np.clip(rate, CAUTIOUS_RATE, HIGHEST_RATE))
+    used = CAUTIOUS_RATE if not np.isfinite(rate) else float(np.clip(rate, SLOWEST_RATE, HIGHEST_RATE))
     ext = f[-1] - (f[-2] - f[-1]) * h[-1] ** used / (h[-2] ** used - h[-1] ** used)
     if not np.isfinite(rate):
         method = f"no monotone convergence observed: a rate of {CAUTIOUS_RATE} assumed (cautious)"
@@ -191,8 +191,12 @@ def _observed_rate(h, f) -> float:
     return float(brentq(gap, lo, hi, xtol=1e-12))
 
 
-#: The convergence rate assumed where none is observed: slower than any seen for the shell (1.2
-#: with openings), so that the estimate errs on the large side.
-CAUTIOUS_RATE = 0.5
+#: The convergence rate assumed where none is observed: slower than any seen for the shell (1.3
+#: to 1.6 with openings, on effective element sizes; near 4 closed), so that the estimate errs on
+#: the large side.
+CAUTIOUS_RATE = 1.0
+#: The slowest observed rate an estimate takes: levels that seem to converge more slowly are not
+#: yet in the asymptotic range, and a smaller rate would extrapolate without bound.
+SLOWEST_RATE = 0.5
 #: The fastest rate an estimate takes: Q9 elements converge at 4 in frequency on smooth shells.
 HIGHEST_RATE = 4.0

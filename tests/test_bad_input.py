@@ -7,10 +7,10 @@ from importlib import resources
 import numpy as np
 import pytest
 
+from cases.analyses.study import load_study
+from cases.build.vehicle_file import load_vehicle
 from cases.cli import main
-from cases.errors import InputError
-from cases.study import load_study
-from cases.vehicle_file import load_vehicle
+from cases.inputs.errors import InputError
 
 VEHICLE = (resources.files("cases") / "vehicles" / "paper_set_a.toml").read_text()
 
@@ -377,12 +377,12 @@ def test_a_failed_run_keeps_the_earlier_outputs(tmp_path, capsys, monkeypatch):
     out = tmp_path / "d"
     assert main(["design", "paper_set_a", "--out", str(out)]) == 0
     before = (out / "designs.json").read_text()
-    import cases.output
+    import cases.reports.output
 
     def broken(*a, **k):
         raise RuntimeError("disk full")
 
-    monkeypatch.setattr(cases.output, "write_json", broken)
+    monkeypatch.setattr(cases.reports.output, "write_json", broken)
     monkeypatch.setattr("cases.cli.write_json", broken)
     code, err = _run(capsys, "design", "paper_set_a", "--out", str(out))
     assert code == 1 and "failed: RuntimeError: disk full" in err and "--debug" in err
@@ -438,7 +438,7 @@ def test_refinement_beyond_the_beam_limit_is_refused(tmp_path, capsys):
 
 
 def test_a_shell_beyond_the_memory_budget_is_refused_before_assembly(monkeypatch):
-    from cases.carbody_models import shell_carbody
+    from cases.build.carbody_models import shell_carbody
     from fem.shell import MAX_SHELL_DOFS, assemble_shell, estimated_dofs
 
     case = load_vehicle("paper_set_a")

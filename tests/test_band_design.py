@@ -11,10 +11,10 @@ from importlib import resources
 import numpy as np
 import pytest
 
-from cases.band_design import BandSettings, band_problem, run_band
+from cases.analyses.band_design import BandSettings, band_problem, run_band
+from cases.build.vehicle_file import load_vehicle
 from cases.cli import main
-from cases.errors import InputError
-from cases.vehicle_file import load_vehicle
+from cases.inputs.errors import InputError
 from coupling import KelvinVoigt, ThreeElement, assemble
 from coupling.absorber.band import (
     BandProblem,

@@ -7,10 +7,10 @@ from importlib import resources
 import numpy as np
 import pytest
 
-from cases.calibration import Calibration
+from cases.analyses.calibration import Calibration
+from cases.build.vehicle_file import load_vehicle
 from cases.cli import main
-from cases.errors import InputError
-from cases.vehicle_file import load_vehicle
+from cases.inputs.errors import InputError
 
 FREE = {
     "a": (
@@ -125,7 +125,7 @@ def test_calibrate_writes_a_vehicle_that_loads_back_with_the_fit(tmp_path, capsy
     assert fitted.vehicle.carbody.mass == pytest.approx(
         r["parameters"]["carbody.mass_kg"]["fitted"], rel=1e-12
     )
-    from cases.paper import fig2
+    from cases.analyses.paper import fig2
 
     peaks = fig2(fitted).peak_frequencies()
     assert peaks["bending_rigid_hz"] == pytest.approx(9.5, rel=1e-5) and peaks[

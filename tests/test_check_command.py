@@ -2,8 +2,8 @@
 
 import re
 
+from cases.build.vehicle_file import resolve
 from cases.cli import main
-from cases.vehicle_file import resolve
 
 
 def _run(capsys, *argv):

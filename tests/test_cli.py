@@ -41,7 +41,7 @@ def test_paper_summary_contents(paper_out):
     )
     assert s["filter_300kmh_hz"]["carbody_pitch"][1] == pytest.approx(9.5238, abs=1e-3)
     # the summary's parabola-refined peaks against a dense grid computed here
-    from cases.vehicle_file import load_vehicle
+    from cases.build.vehicle_file import load_vehicle
     from coupling import assemble, frequency_response
 
     f = np.arange(4.0, 20.0, 2e-4)

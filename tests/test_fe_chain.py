@@ -6,7 +6,7 @@ from importlib import resources
 import numpy as np
 import pytest
 
-from cases.vehicle_file import load_vehicle
+from cases.build.vehicle_file import load_vehicle
 from coupling import assemble, damped_modes, frequency_response
 from coupling.absorber import tuning as D
 from reduction import free_free_roots
@@ -53,7 +53,7 @@ def test_every_source_carries_the_equipment_to_the_frf_and_the_design(source, f1
 
 
 def test_shell_stations_are_the_mean_of_their_left_and_right_floor_points():
-    from cases.carbody_models import shell_carbody
+    from cases.build.carbody_models import shell_carbody
     from fem.shell import assemble_shell
     from reduction.shell_modes import solve_shell
 
@@ -127,7 +127,7 @@ def test_fe_modes_come_from_the_cache_when_nothing_changed(tmp_path, monkeypatch
 
 @pytest.mark.parametrize("source", ["timoshenko", "shell"])
 def test_a_new_bending_stiffness_scales_the_fe_modes_exactly(tmp_path, source):
-    from cases.carbody_models import shell_carbody, timoshenko_beam
+    from cases.build.carbody_models import shell_carbody, timoshenko_beam
     from fem import assemble_timoshenko
     from fem.shell import assemble_shell
     from reduction import beam_modal_basis
@@ -375,7 +375,7 @@ def test_paper_records_the_carbody_model_it_ran(tmp_path):
 
 
 def test_a_study_on_another_carbody_model_has_its_own_cases(tmp_path):
-    from cases.study import load_study
+    from cases.analyses.study import load_study
 
     a = load_study("ride_speed_seed")
     b = load_study("ride_speed_seed", carbody_model="timoshenko")

@@ -171,3 +171,24 @@ def test_every_factorisation_solves_the_same_system():
     assert factorize(A, "superlu").name == "superlu"
     with pytest.raises(ValueError, match="solver must be"):
         factorize(A, "cholmod")
+
+
+def test_the_rooms_of_cases_import_one_way():
+    import ast
+    from pathlib import Path
+
+    import cases
+
+    allowed = {
+        "inputs": set(),
+        "build": {"inputs", "reports"},
+        "analyses": {"inputs", "build", "reports"},
+        "reports": set(),
+    }
+    root = Path(cases.__file__).parent
+    for room, may in allowed.items():
+        for path in (root / room).glob("*.py"):
+            for node in ast.walk(ast.parse(path.read_text())):
+                if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("cases."):
+                    other = node.module.split(".")[1]
+                    assert other in may | {room, "conventions"}, f"{path.name} imports {node.module}"

@@ -100,7 +100,7 @@ def _shell_uff(path, rng, *, flip=(), repeat_node=False, nan=False, truncate=Fal
     shapes unnormalised) written straight with pyuff, as another FE code would."""
     import pyuff
 
-    from cases.carbody_models import shell_carbody
+    from cases.build.carbody_models import shell_carbody
     from fem.shell import assemble_shell
     from reduction.shell_modes import solve_shell
 
@@ -181,7 +181,7 @@ def fe_ei(case):
 
 
 def _file_case(tmp_path, name, extra=""):
-    from cases.vehicle_file import resolve
+    from cases.build.vehicle_file import resolve
 
     text = resolve("paper_set_a").read_text()
     i = text.index("[carbody.modes]")

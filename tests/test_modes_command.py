@@ -2,8 +2,8 @@
 
 import pytest
 
+from cases.build.vehicle_file import resolve
 from cases.cli import main
-from cases.vehicle_file import resolve
 from reduction import load_modal_basis
 
 

@@ -5,9 +5,9 @@ import numpy as np
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from cases.carbody_models import ModesRequest, compute_modes
-from cases.schema import VehicleFile, validate, vehicle_rules
-from cases.vehicle_file import build_vehicle, station_points
+from cases.build.carbody_models import ModesRequest, compute_modes
+from cases.build.vehicle_file import build_vehicle, station_points
+from cases.inputs.schema import VehicleFile, validate, vehicle_rules
 from coupling import assemble, damped_modes, displacement_response, frequency_response
 
 

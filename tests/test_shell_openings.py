@@ -8,10 +8,10 @@ from importlib import resources
 import numpy as np
 import pytest
 
-from cases.carbody_models import shell_carbody, timoshenko_beam
+from cases.build.carbody_models import shell_carbody, timoshenko_beam
+from cases.build.vehicle_file import load_vehicle, read_vehicle_file
 from cases.cli import main
-from cases.errors import InputError
-from cases.vehicle_file import load_vehicle, read_vehicle_file
+from cases.inputs.errors import InputError
 from fem import assemble_timoshenko
 from fem.sections import box_section
 from fem.shell import Opening, ShellCarbody, Wall, assemble_shell, estimated_dofs
@@ -499,7 +499,7 @@ def test_refine_follows_the_first_torsion_mode_on_the_files_full_model(tmp_path)
 
 
 def test_the_shells_first_torsion_mode_is_labelled_so():
-    from cases.carbody_models import shell_carbody
+    from cases.build.carbody_models import shell_carbody
 
     case = load_vehicle("paper_set_a")
     sm = solve_shell(assemble_shell(shell_carbody(case.spec, case.path), 0.625), 12)
@@ -513,7 +513,7 @@ def test_the_shells_first_torsion_mode_is_labelled_so():
 
 
 def test_the_shipped_shell_is_within_its_stated_tolerance_and_says_so():
-    from cases.vehicle_file import describe_carbody_model
+    from cases.build.vehicle_file import describe_carbody_model
 
     case = load_vehicle("shell_with_openings")
     est = case.vehicle.carbody.modes.source["discretisation"]["modes"]
@@ -528,7 +528,7 @@ def test_the_shipped_shell_is_within_its_stated_tolerance_and_says_so():
 
 
 def test_a_coarse_shell_warns_and_its_estimate_does_not_understate_the_error(tmp_path):
-    from cases.carbody_models import DiscretisationWarning
+    from cases.build.carbody_models import DiscretisationWarning
 
     (tmp_path / "v.toml").write_text(TEXT)  # 0.625 m
     with pytest.warns(
@@ -547,7 +547,7 @@ def test_a_coarse_shell_warns_and_its_estimate_does_not_understate_the_error(tmp
 
 
 def test_the_discretisation_estimate_is_exact_for_a_power_law_and_cautious_otherwise():
-    from reduction.refine import CAUTIOUS_RATE, discretisation_error
+    from reduction.refine import CAUTIOUS_RATE, SLOWEST_RATE, discretisation_error
 
     h = np.array([0.8, 0.4, 0.2])
     for p in (1.2, 2.0, 3.5):  # f = 10 (1 + 0.3 h^p): exact
@@ -558,13 +558,13 @@ def test_the_discretisation_estimate_is_exact_for_a_power_law_and_cautious_other
     # not yet asymptotic (rate 0.1 seen): the rate is held at the cautious one, not extrapolated far
     slow = discretisation_error(h, 10.0 * (1 + 0.3 * h**0.1))
     last = 10.0 * 0.3 * (0.4**0.1 - 0.2**0.1)
-    assert slow["rel_error"] == pytest.approx(last / (2**CAUTIOUS_RATE - 1) / slow["converged_hz"], rel=1e-9)
+    assert slow["rel_error"] == pytest.approx(last / (2**SLOWEST_RATE - 1) / slow["converged_hz"], rel=1e-9)
     # two levels only, or levels that do not converge monotonically: the cautious rate
     for levels, f in ((h[1:], [10.2, 10.1]), (h, [10.0, 10.3, 10.1])):
         e = discretisation_error(levels, f)
         change = f[-2] - f[-1]
         assert not np.isfinite(e["observed_rate"])
-        assert e["rel_error"] == pytest.approx(change / (2**0.5 - 1) / e["converged_hz"])
+        assert e["rel_error"] == pytest.approx(change / (2**CAUTIOUS_RATE - 1) / e["converged_hz"])
 
 
 def test_a_rigid_unit_is_read_where_its_mass_is_attached():

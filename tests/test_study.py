@@ -6,9 +6,9 @@ import os
 import numpy as np
 import pytest
 
+from cases.analyses.executors import make_executor
+from cases.analyses.study import case_id, load_study, read_written, run_study, write_results
 from cases.cli import main
-from cases.executors import make_executor
-from cases.study import case_id, load_study, read_written, run_study, write_results
 from reduction.cache import ModalCache, cache_key
 
 STUDY = """
@@ -176,8 +176,8 @@ def test_mesh_study_reuses_cached_fe_modes(tmp_path):
 
 
 def test_shell_mesh_levels_study_runs_each_level_once(tmp_path):
-    from cases.carbody_models import ModesRequest, compute_modes
-    from cases.vehicle_file import load_vehicle, station_points
+    from cases.build.carbody_models import ModesRequest, compute_modes
+    from cases.build.vehicle_file import load_vehicle, station_points
 
     s = load_study("shell_mesh_levels")
     out = tmp_path / "shell"
@@ -268,7 +268,7 @@ def test_an_edited_study_reruns_what_changed_and_keeps_the_rest(tmp_path):
 
 
 def test_the_plots_run_along_the_numeric_axis():
-    from cases.study import plot_axis
+    from cases.analyses.study import plot_axis
 
     assert (
         plot_axis({"mount": ["original", "three_element"], "mesh_size_m": [1.25, 0.625, 0.3125]})

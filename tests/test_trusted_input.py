@@ -7,8 +7,8 @@ from importlib import resources
 import numpy as np
 import pytest
 
+from cases.build.vehicle_file import load_vehicle
 from cases.cli import main
-from cases.vehicle_file import load_vehicle
 from coupling import KelvinVoigt, ThreeElement, assemble, frequency_response
 
 VEHICLE = (resources.files("cases") / "vehicles" / "paper_set_a.toml").read_text()

@@ -7,7 +7,7 @@ from importlib import resources
 import numpy as np
 import pytest
 
-from cases.vehicle_file import load_vehicle, speed_m_s
+from cases.build.vehicle_file import load_vehicle, speed_m_s
 from coupling import (
     Bogie,
     Carbody,

@@ -5,8 +5,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from cases.paper import fig2, frf_at_speed
-from cases.vehicle_file import speed_m_s
+from cases.analyses.paper import fig2, frf_at_speed
+from cases.build.vehicle_file import speed_m_s
 from coupling import (
     KelvinVoigt,
     Rigid,
@@ -216,7 +216,7 @@ def test_300kmh_minima_coincide_with_bounce_filter_frequencies(set_a):
 
 
 def test_fe_modes_swap_in_one_line_gives_the_same_vehicle(set_a):
-    from cases.vehicle_file import load_vehicle
+    from cases.build.vehicle_file import load_vehicle
     from fem import Beam, assemble_beam
     from reduction import beam_modal_basis
 
@@ -235,7 +235,7 @@ def test_fe_modes_swap_in_one_line_gives_the_same_vehicle(set_a):
 def test_shipped_cases_run_on_the_scikit_fem_beam_and_match_the_analytical_modes(name, tmp_path):
     from importlib import resources
 
-    from cases.vehicle_file import load_vehicle
+    from cases.build.vehicle_file import load_vehicle
     from coupling import assemble, frequency_response
 
     fe = load_vehicle(name)
@@ -256,7 +256,7 @@ def test_shipped_cases_run_on_the_scikit_fem_beam_and_match_the_analytical_modes
 
 @pytest.mark.parametrize("name", ["paper_set_a", "paper_set_b"])
 def test_damped_mode_labels_tell_every_mode_apart(name):
-    from cases.vehicle_file import load_vehicle
+    from cases.build.vehicle_file import load_vehicle
     from coupling import assemble, damped_modes
 
     labels = damped_modes(assemble(load_vehicle(name).vehicle)).labels

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from .compare import worse_note
-
 FIG2_ROWS = (
     ("bounce_hz", "bounce peak, no equipment"),
     ("bending_bare_hz", "first bending, no equipment"),
@@ -11,6 +9,15 @@ FIG2_ROWS = (
     ("elastic_lower_hz", "elastic equipment, lower (in-phase) peak"),
     ("elastic_upper_hz", "elastic equipment, upper (anti-phase) peak"),
 )
+
+
+def worse_note(outputs) -> str:
+    """' (WORSE than the original: ...)' for a design that raises those peaks, else ''."""
+    return (
+        f" (**worse** than the original: {', '.join(o.replace('_', ' ') for o in outputs)})"
+        if outputs
+        else ""
+    )
 
 
 def _rel(a, b):

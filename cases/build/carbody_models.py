@@ -31,7 +31,7 @@ from reduction import ModalBasis, beam_modal_basis, euler_bernoulli_modes
 from reduction.cache import ModalCache
 from reduction.shell_modes import shell_modal_basis, solve_shell
 
-from .schema import PANEL_GROUPS
+from cases.inputs.schema import PANEL_GROUPS
 
 MODELS = ("analytical", "eb", "timoshenko", "shell")
 #: The bending stiffness [N m²] at which FE modes are solved (and cached), then scaled to the file's.
@@ -280,7 +280,7 @@ def compute_modes(spec, path, req: ModesRequest, points: dict, *, cache=True, wh
         )
         info["dofs"] = 0
     elif req.source == "file":
-        from .modal_file import file_modes
+        from cases.inputs.modal_file import file_modes
 
         basis, report = file_modes(
             req.path,
@@ -498,7 +498,7 @@ def carbody_modes(
     """
     if model is not None and model not in MODELS:
         raise ValueError(f"--model must be one of {MODELS}, got {model!r}")
-    from .vehicle_file import station_points
+    from cases.build.vehicle_file import station_points
 
     req = ModesRequest.from_file(spec, path, source=model)
     if req.source == "file" and model is None:

@@ -13,6 +13,12 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from cases.analyses import absorber_tables as absorber
+from cases.analyses import model_study
+from cases.build.vehicle_file import VehicleCase, describe_carbody_model, load_vehicle, speed_m_s
+from cases.conventions import F_HZ, PEAK_BAND_HZ
+from cases.reports import plots, report
+from cases.reports.output import write_frf_csv, write_json, write_text
 from coupling import (
     FrequencyResponse,
     Rigid,
@@ -26,12 +32,6 @@ from coupling.absorber import tuning as D
 from coupling.ride.sweep import ride_sweep
 from coupling.ride.track import track_spectrum
 from reduction.io import atomic_write
-
-from . import absorber_tables as absorber
-from . import model_study, plots, report
-from .conventions import F_HZ, PEAK_BAND_HZ
-from .output import write_frf_csv, write_json, write_text
-from .vehicle_file import VehicleCase, describe_carbody_model, load_vehicle, speed_m_s
 
 DEFAULT_CASE = "paper_set_a"
 OTHER_CASES = ("paper_set_b",)

@@ -11,18 +11,18 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from cases.build.carbody_models import ModesRequest, compute_modes, discretisation_notes, with_modes
+from cases.build.vehicle_file import KMH, load_vehicle, station_points
+from cases.conventions import F_HZ, PEAK_BAND_HZ
+from cases.reports import plots
+from cases.reports.output import write_json, write_text
+from cases.reports.report import worse_note
 from coupling import assemble, frequency_response
 from coupling.absorber import tuning as D
 from coupling.ride.sweep import ride_sweep
 from coupling.ride.track import track_spectrum
 from reduction.identify import mac
 from reduction.io import atomic_write
-
-from . import plots
-from .carbody_models import ModesRequest, compute_modes, discretisation_notes, with_modes
-from .conventions import F_HZ, PEAK_BAND_HZ
-from .output import write_json, write_text
-from .vehicle_file import KMH, load_vehicle, station_points
 
 NAMES = {"eb": "euler_bernoulli", "timoshenko": "timoshenko", "shell": "shell"}
 RIDE_DURATION_S = 60.0
@@ -246,15 +246,6 @@ def _mac_tables(bases) -> dict:
             B = bases[b].at(ref.xi) if bases[b].slopes is not None else bases[b].shapes
             out[f"{a}__{b}"] = mac(A, B).tolist()
     return out
-
-
-def worse_note(outputs) -> str:
-    """' (WORSE than the original: ...)' for a design that raises those peaks, else ''."""
-    return (
-        f" (**worse** than the original: {', '.join(o.replace('_', ' ') for o in outputs)})"
-        if outputs
-        else ""
-    )
 
 
 def _f(x, fmt=".3f"):

@@ -7,6 +7,10 @@ from types import SimpleNamespace
 
 import numpy as np
 
+from cases.build.carbody_models import check_shell_mesh, shell_carbody, timoshenko_beam, use_half
+from cases.build.vehicle_file import read_vehicle_file
+from cases.reports import plots
+from cases.reports.output import write_csv, write_json
 from fem import assemble_beam, assemble_timoshenko
 from fem.shell import assemble_shell
 from reduction import euler_bernoulli_modes, refinement_study
@@ -14,11 +18,6 @@ from reduction.analytical import timoshenko_free_free_hz
 from reduction.identify import mac
 from reduction.refine import discretisation_error, fitted_rate
 from reduction.shell_modes import solve_shell
-
-from . import plots
-from .carbody_models import check_shell_mesh, shell_carbody, timoshenko_beam, use_half
-from .output import write_csv, write_json
-from .vehicle_file import read_vehicle_file
 
 
 def _beam_study(case, model: str, levels: int, start: int):
@@ -98,7 +97,7 @@ def _shell_level(carbody, h, x_common, half, labels):
 
 def _shell_study(case, levels: int, mesh_size: float, symmetry: str = "auto"):
     """(result, rows, h, errors, table, summary) of the shell: Richardson extrapolation, MAC;
-    the half model wherever ``symmetry`` allows (see :class:`~cases.carbody_models.ModesRequest`)."""
+    the half model wherever ``symmetry`` allows (see :class:`~cases.build.carbody_models.ModesRequest`)."""
     from tqdm import tqdm
 
     carbody = shell_carbody(case.spec, case.path)

@@ -29,14 +29,19 @@ from pathlib import Path
 
 import numpy as np
 
+from cases.build.carbody_models import ModesRequest, compute_modes
+from cases.build.vehicle_file import (
+    build_vehicle,
+    read_toml,
+    read_vehicle_file,
+    resolve_input,
+    station_points,
+)
+from cases.inputs.errors import InputError, Problem
+from cases.inputs.schema import CalibrationFile, VehicleFile, calibration_rules, validate, vehicle_rules
 from coupling import Rigid, assemble, frequency_response
 from coupling.model.frf import local_extrema, parabola_vertex
 from reduction.cache import MemoryCache
-
-from .carbody_models import ModesRequest, compute_modes
-from .errors import InputError, Problem
-from .schema import CalibrationFile, VehicleFile, calibration_rules, validate, vehicle_rules
-from .vehicle_file import build_vehicle, read_toml, read_vehicle_file, resolve_input, station_points
 
 GRID_STEP_HZ = 0.01
 ZOOM_POINTS = 41
@@ -485,11 +490,10 @@ def write_outputs(cal: Calibration, result: CalibrationResult, out: Path) -> lis
     """calibration.json, calibration.md, calibration.png and the fitted vehicle.toml: the
     original vehicle file with its comments, the fitted values replaced and tagged [F] where the
     targets are met, [X] (a best fit, not a calibration) where they are not."""
+    from cases.inputs.toml_edit import edited_text
+    from cases.reports import plots
+    from cases.reports.output import write_json, write_text
     from reduction.io import atomic_write
-
-    from . import plots
-    from .output import write_json, write_text
-    from .toml_edit import edited_text
 
     out = Path(out)
     if result.met:
@@ -502,7 +506,7 @@ def write_outputs(cal: Calibration, result: CalibrationResult, out: Path) -> lis
             "the values marked [X] are that fit, not a calibration.",
         ]
     header.append(f"Every other value as in {cal.vehicle_path}, with its provenance.")
-    from .vehicle_file import moved_paths
+    from cases.build.vehicle_file import moved_paths
 
     changes = {
         tuple(parts): (float(result.parameters[p]["fitted"]), tag)

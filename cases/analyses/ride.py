@@ -6,15 +6,14 @@ from pathlib import Path
 
 import numpy as np
 
+from cases.build.vehicle_file import KMH, VehicleCase
+from cases.conventions import MAX_SPEED_KMH
+from cases.reports import plots
+from cases.reports.output import write_csv, write_json
 from coupling.absorber import tuning as D
 from coupling.ride.sweep import RideSweep, ride_sweep
 from coupling.ride.track import track_spectrum
 from reduction.io import atomic_write
-
-from . import plots
-from .conventions import MAX_SPEED_KMH
-from .output import write_csv, write_json
-from .vehicle_file import KMH, VehicleCase
 
 #: Most speeds of one command (each is a full response of every scheme).
 MAX_SPEEDS = 200

@@ -1,8 +1,8 @@
 """Vehicle files (TOML) → :class:`coupling.Vehicle`, with the carbody modes built as asked.
 
-The file is validated once by :mod:`cases.schema` (unknown keys, types, ranges and the rules
+The file is validated once by :mod:`cases.inputs.schema` (unknown keys, types, ranges and the rules
 between tables, every problem reported at once); the rest of the code receives the typed
-:class:`~cases.schema.VehicleFile` and the SI :class:`coupling.Vehicle` and never reads the
+:class:`~cases.inputs.schema.VehicleFile` and the SI :class:`coupling.Vehicle` and never reads the
 TOML again. Speeds in km/h are converted to m/s here, once.
 """
 
@@ -25,8 +25,8 @@ from coupling import (
 )
 from reduction import ModalBasis
 
-from .errors import InputError, Problem
-from .schema import MountSpec, VehicleFile, validate, vehicle_rules
+from cases.inputs.errors import InputError, Problem
+from cases.inputs.schema import MountSpec, VehicleFile, validate, vehicle_rules
 
 KMH = 1 / 3.6  # m/s per km/h
 
@@ -154,7 +154,7 @@ def describe_carbody_model(case: VehicleCase) -> dict:
     if req.source in ("eb", "timoshenko"):
         out["n_elements"] = req.n_elements
     elif req.source == "shell":
-        from .carbody_models import discretisation_notes
+        from cases.build.carbody_models import discretisation_notes
 
         out["mesh_size_m"] = req.mesh_size
         out["lateral_offsets_m"] = basis.source.get("lateral_offsets_m", {})
@@ -213,7 +213,7 @@ def load_vehicle(
     InputError
         Every problem of the file at once, each with its TOML path, value and unit.
     """
-    from .carbody_models import ModesRequest, compute_modes
+    from cases.build.carbody_models import ModesRequest, compute_modes
 
     path, spec = read_vehicle_file(case)
     name = spec.case.name or path.stem
@@ -300,7 +300,7 @@ def unused_note(spec: VehicleFile, command: str) -> str | None:
 
 def speed_m_s(speed_kmh: float) -> float:
     """km/h → m/s, refusing speeds that are not positive."""
-    from .conventions import MAX_SPEED_KMH
+    from cases.conventions import MAX_SPEED_KMH
 
     if isinstance(speed_kmh, bool) or not isinstance(speed_kmh, int | float) or not speed_kmh > 0:
         raise ValueError(f"speed must be a positive number of km/h, got {speed_kmh!r}")
@@ -375,8 +375,8 @@ def write_vehicle_file(case: VehicleCase, path, mounts: dict, note: str, *, forc
     ``note``. The input file itself is never overwritten, nor any other existing file unless
     ``force``.
     """
-    from .output import write_text
-    from .toml_edit import check_target, edited_text
+    from cases.reports.output import write_text
+    from cases.inputs.toml_edit import check_target, edited_text
 
     path = check_target(path, case.path, force)
     names = [e.name for e in case.spec.equipment]
@@ -394,7 +394,7 @@ def write_vehicle_file(case: VehicleCase, path, mounts: dict, note: str, *, forc
 
 
 def moved_paths(spec: VehicleFile, source, target) -> dict:
-    """Edits (as :func:`cases.toml_edit.edited_text` takes them) that keep a file the vehicle
+    """Edits (as :func:`cases.inputs.toml_edit.edited_text` takes them) that keep a file the vehicle
     names by a relative path (``[carbody.modes] path``) found from the written copy's folder."""
     rel = spec.carbody.modes.path
     if rel is None or Path(rel).is_absolute():

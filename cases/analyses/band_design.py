@@ -15,6 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
+from cases.build.vehicle_file import KMH, VehicleCase, describe_carbody_model
+from cases.reports.output import write_csv, write_json, write_text
 from coupling.absorber.band import (
     OBJECTIVES,
     BandDesign,
@@ -30,9 +32,6 @@ from coupling.model.frf import PEAK_BAND_HZ
 from coupling.ride.sweep import ride_sweep
 from coupling.ride.track import track_spectrum
 from reduction.io import atomic_write
-
-from .output import write_csv, write_json, write_text
-from .vehicle_file import KMH, VehicleCase, describe_carbody_model
 
 KIND = {"kelvin-voigt": "kelvin_voigt", "three-element": "three_element"}
 TYPE = {v: k for k, v in KIND.items()}
@@ -473,7 +472,7 @@ def report_text(case: VehicleCase, band: dict, settings: BandSettings) -> str:
 
 def write_outputs(out: Path, case: VehicleCase, band: dict, settings: BandSettings) -> None:
     """designs.json (key ``band``), band.csv, band.md and the figures, into ``out``."""
-    from . import plots
+    from cases.reports import plots
 
     public = {k: v for k, v in band.items() if not k.startswith("_")}
     write_json(

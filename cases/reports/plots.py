@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from .style import axis_label, column_label, output_label, plt, scheme_colour, scheme_label
-from .style import save as _save
+from cases.reports.style import axis_label, column_label, output_label, plt, scheme_colour, scheme_label
+from cases.reports.style import save as _save
 
 
 def fig2(fig2, path, title=""):
@@ -344,7 +344,7 @@ def calibration(result, path, case_name=""):
 
 def band_speeds(band: dict, path, title: str):
     """The band design's objective at each speed, beside the original and closed-form mounts."""
-    from .style import BAND_DESIGNS, OBJECTIVE_LABELS
+    from cases.reports.style import BAND_DESIGNS, OBJECTIVE_LABELS
 
     fig, ax = plt.subplots(figsize=(7.0, 4.2))
     for key, values in band["per_speed"].items():
@@ -362,7 +362,7 @@ def band_robustness(band: dict, path, title: str):
     """Objective of each design in each service scenario (crosses: a limit broken)."""
     import numpy as np
 
-    from .style import BAND_DESIGNS, OBJECTIVE_LABELS
+    from cases.reports.style import BAND_DESIGNS, OBJECTIVE_LABELS
 
     rows = band["robustness"]
     keys = [k.removesuffix("_objective") for k in rows[0] if k.endswith("_objective")]
@@ -387,7 +387,7 @@ def band_robustness(band: dict, path, title: str):
 def band_pareto(band: dict, path, title: str):
     """The carbody objective against the equipment's motion, with the original and
     closed-form mounts and the chosen design marked."""
-    from .style import BAND_DESIGNS, MOTION_LABELS, OBJECTIVE_LABELS
+    from cases.reports.style import BAND_DESIGNS, MOTION_LABELS, OBJECTIVE_LABELS
 
     p = band["pareto"]
     pts = [q for q in p["points"] if q["feasible"]]  # a cap no design met is in the table only

@@ -4,7 +4,7 @@ Every table is a pydantic model that refuses unknown keys, NaN and infinities, b
 number belongs and floats where an integer belongs (strict mode); ranges are stated on the
 fields; rules between fields (bogies inside the carbody, mounts inside it, one of total or per
 mount) are checked after the fields. :func:`validate` turns pydantic's errors into one
-:class:`~cases.errors.InputError` that lists every problem of the file with its TOML path, value
+:class:`~cases.inputs.errors.InputError` that lists every problem of the file with its TOML path, value
 and unit, and names the nearest valid key for a misspelt one.
 
 Units are in the key names. Mount values say whether they are totals over the unit's mounts
@@ -27,10 +27,9 @@ from pydantic import (
     model_validator,
 )
 
+from cases.conventions import MAX_SPEED_KMH
+from cases.inputs.errors import InputError, Problem, nearest
 from fem.beam import MAX_ELEMENTS as MAX_BEAM_ELEMENTS
-
-from .conventions import MAX_SPEED_KMH
-from .errors import InputError, Problem, nearest
 
 #: Axis values of one study axis, and cases of one study: beyond these a file is a mistake.
 MAX_AXIS_VALUES = 10_000

@@ -2,7 +2,7 @@
 
 Every combination of the axis values is one case with a stable id (a hash of its parameters).
 Cases run through a ``concurrent.futures.Executor`` (in-process, local processes, or a Dask
-cluster: see :mod:`cases.executors`); every finished case is appended at once to
+cluster: see :mod:`cases.analyses.executors`); every finished case is appended at once to
 ``cases.jsonl`` in the output folder, so an interrupted study resumes where it stopped: no case
 runs twice and none is lost. A failing case is recorded with its error and the others go on.
 FE modal solutions are cached on disk (``modal_cache/``) under a hash of the carbody model and
@@ -115,7 +115,7 @@ def _columns(collect, points, case) -> set:
 
 def _against_vehicle(spec, case) -> list:
     """Problems of a study file that only its vehicle can tell: schemes, points, plot columns."""
-    from .errors import Problem
+    from cases.inputs.errors import Problem
 
     out = []
     eq = [e.name for e in case.vehicle.equipment]
@@ -155,9 +155,9 @@ def load_study(path, *, carbody_model=None, modes_file=None) -> Study:
     InputError
         Every problem of the study file at once (or of its vehicle file), before any case runs.
     """
-    from .errors import InputError
-    from .schema import StudyFile, study_rules, validate
-    from .vehicle_file import load_vehicle, read_toml, resolve_input
+    from cases.build.vehicle_file import load_vehicle, read_toml, resolve_input
+    from cases.inputs.errors import InputError
+    from cases.inputs.schema import StudyFile, study_rules, validate
 
     path = resolve_input(path, "studies", "study file")
     spec = validate(StudyFile, read_toml(path), path, study_rules)
@@ -202,7 +202,7 @@ def load_study(path, *, carbody_model=None, modes_file=None) -> Study:
 def _vehicle_case(vehicle: str, fingerprint: str, carbody_model=None, modes_file=None):
     """The study's vehicle, read once per process; ``fingerprint`` (of the study, which covers the
     vehicle file's content) keys the cache, so an edited file is read again."""
-    from .vehicle_file import load_vehicle
+    from cases.build.vehicle_file import load_vehicle
 
     return load_vehicle(vehicle, carbody_model=carbody_model, modes_file=modes_file)
 
@@ -210,10 +210,9 @@ def _vehicle_case(vehicle: str, fingerprint: str, carbody_model=None, modes_file
 def _fe_modes(case, n_elements: int, n_modes: int, cache_dir):
     """Hermite FE modes of the case's carbody beam (the one carbody builder), cached in the
     study's ``modal_cache/`` folder."""
+    from cases.build.carbody_models import ModesRequest, compute_modes
+    from cases.build.vehicle_file import station_points
     from reduction.cache import ModalCache
-
-    from .carbody_models import ModesRequest, compute_modes
-    from .vehicle_file import station_points
 
     req = ModesRequest("eb", n_modes=int(n_modes), n_elements=int(n_elements))
     return compute_modes(case.spec, case.path, req, station_points(case.spec), cache=ModalCache(cache_dir))[0]
@@ -222,10 +221,9 @@ def _fe_modes(case, n_elements: int, n_modes: int, cache_dir):
 def _shell_modes(case, mesh_size: float, n_modes: int, cache_dir):
     """Shell modes of the case's carbody at ``mesh_size`` [m] (the one carbody builder, the
     file's symmetry setting), cached in the study's ``modal_cache/`` folder."""
+    from cases.build.carbody_models import ModesRequest, compute_modes
+    from cases.build.vehicle_file import station_points
     from reduction.cache import ModalCache
-
-    from .carbody_models import ModesRequest, compute_modes
-    from .vehicle_file import station_points
 
     symmetry = case.spec.carbody.modes.symmetry or "auto"
     req = ModesRequest("shell", n_modes=int(n_modes), mesh_size=float(mesh_size), symmetry=symmetry)
@@ -290,13 +288,12 @@ def run_case(study: Study, params: dict, cache_dir) -> dict:
 
 
 def _compute(study: Study, params: dict, cache_dir) -> dict:
+    from cases.conventions import F_HZ, PEAK_BAND_HZ
     from coupling import assemble, damped_modes, frequency_response
     from coupling.ride.indices import psd_response, rms, sperling_filter, sperling_line_sum
     from coupling.ride.sweep import check_duration, ride_record, synthetic_profile
     from coupling.ride.timedomain import TimeSolver
     from coupling.ride.track import track_spectrum
-
-    from .conventions import F_HZ, PEAK_BAND_HZ
 
     s = {**study.settings, **params}
     v = _vehicle_for(study, params, cache_dir)
@@ -468,8 +465,8 @@ def run_study(study: Study, out_dir, *, executor=None, progress=True, retry_fail
 
 def write_results(study: Study, result: StudyResult, fmt: str = "csv") -> list[Path]:
     """The tidy table (one row per case) and the plots of the study's chosen outputs."""
-    from . import plots
-    from .output import write_csv
+    from cases.reports import plots
+    from cases.reports.output import write_csv
 
     out = result.out_dir
     rows = [{k: v for k, v in r.items() if k != "traceback"} for r in result.rows]

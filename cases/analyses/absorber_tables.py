@@ -1,7 +1,7 @@
 """The paper's absorber part: Figs 4, 5, 7–11, 14, Table 3 and the H∞ table.
 
-Everything is computed here as plain data; :mod:`cases.plots` draws it and
-:mod:`cases.paper` writes it.
+Everything is computed here as plain data; :mod:`cases.reports.plots` draws it and
+:mod:`cases.analyses.paper` writes it.
 """
 
 from __future__ import annotations
@@ -10,12 +10,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from cases.conventions import F_HZ, PEAK_BAND_HZ
 from coupling import KelvinVoigt, ThreeElement, assemble, frequency_response
 from coupling.absorber import theory as dva
 from coupling.absorber import tuning as D
 from coupling.model.vehicle import Vehicle
-
-from .conventions import F_HZ, PEAK_BAND_HZ
 
 HINF_MUS = (0.01, 0.02, 0.05, 0.1, 0.2, 0.3)
 #: Frequency band of the vehicle-level tuning, as multiples of the target-mode frequency.
