@@ -110,6 +110,10 @@ def _cmd_modes(args) -> int:
                 f"{ident.ke[k, 2]:>5.2f} {ident.mac_vertical[k, 0]:>6.2f} {ident.score_vert1[k]:>6.3f}"
             )
         print(ident.verdict())
+        from cases.build.carbody_models import discretisation_notes
+
+        for note in discretisation_notes(basis):
+            print(note)
     else:
         print(basis.describe())
     source = f" from {args.mesh}" if args.mesh else ""

@@ -121,3 +121,19 @@ def test_a_speed_beyond_any_railway_is_refused_and_one_beyond_the_spectrum_warne
         str(tmp_path / "r"),
     )
     assert code == 0 and "beyond the spectrum's range" in err and "warning" in err
+
+
+def test_the_shell_modes_table_states_its_discretisation_error(tmp_path, capsys):
+    code, out, _ = _run(
+        capsys,
+        "modes",
+        "paper_set_a",
+        "--model",
+        "shell",
+        "--mesh-size",
+        "1.25",
+        "--quiet",
+        "--out",
+        str(tmp_path / "m"),
+    )
+    assert code == 0 and "VERT-BEND-1: estimated discretisation error" in out
