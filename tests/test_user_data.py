@@ -54,7 +54,7 @@ def test_a_folder_without_a_manifest_is_refused(tmp_path):
     with pytest.raises(ValueError, match="did not write"):
         OutputFolder(out)
     (out / MARKER).write_text("written by carbody; the folder is replaced by the next run\n")  # old marker
-    with pytest.raises(ValueError, match="did not write"):
+    with pytest.raises(ValueError, match="older carbody, without the manifest"):
         OutputFolder(out)
     assert (out / "thesis.tex").read_text() == "x"
 

@@ -118,9 +118,16 @@ class OutputFolder:
         if self.out.is_dir() and any(self.out.iterdir()):
             manifest = read_manifest(self.out)
             if manifest is None:
+                older = (self.out / MARKER).is_file()
                 raise ValueError(
-                    f"--out {self.out}: the folder holds files that carbody did not write (no carbody "
-                    "manifest); choose a new or empty folder"
+                    f"--out {self.out}: "
+                    + (
+                        "written by an older carbody, without the manifest that tells its files from "
+                        "yours; move it away or choose a new or empty folder"
+                        if older
+                        else "the folder holds files that carbody did not write (no carbody manifest); "
+                        "choose a new or empty folder"
+                    )
                 )
             for rel in _files(self.out):
                 digest = manifest.get(rel)
