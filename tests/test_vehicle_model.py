@@ -262,3 +262,14 @@ def test_damped_mode_labels_tell_every_mode_apart(name):
     labels = damped_modes(assemble(load_vehicle(name).vehicle)).labels
     assert len(set(labels)) == len(labels)
     assert {"bogies bounce, in phase", "bogies bounce, anti-phase"} <= set(labels)
+
+
+def test_the_ride_points_and_station_names_are_defined_once(set_a):
+    from coupling.model.vehicle import RIDE_POINTS, station_name
+
+    v = set_a.vehicle
+    points = v.ride_points()
+    assert tuple(points) == RIDE_POINTS
+    assert points["over_bogie_1"] == v.bogie_half_distance == -points["over_bogie_2"]
+    unit = v.equipment[0]
+    assert unit.station == station_name(unit.name) and unit.station in v.carbody.modes.points

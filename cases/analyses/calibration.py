@@ -41,6 +41,7 @@ from cases.inputs.errors import InputError, Problem
 from cases.inputs.schema import CalibrationFile, VehicleFile, calibration_rules, validate, vehicle_rules
 from coupling import Rigid, assemble, frequency_response
 from coupling.model.frf import local_extrema, parabola_vertex
+from coupling.model.vehicle import KMH, RIDE_POINTS
 from reduction.cache import MemoryCache
 
 GRID_STEP_HZ = 0.01
@@ -229,12 +230,7 @@ class Calibration:
             if t.kind == "frf":
                 self.measured[i] = _read_measured((self.path.parent / t.path).resolve())
             out = t.output or "carbody_centre"
-            names = [
-                "carbody_centre",
-                "over_bogie_1",
-                "over_bogie_2",
-                *(e["name"] for e in self.data.get("equipment", [])),
-            ]
+            names = [*RIDE_POINTS, *(e["name"] for e in self.data.get("equipment", []))]
             if out not in names:
                 problems.append(Problem(f"target[{i}].output", f"unknown output; choose from {names}", out))
         if problems:
@@ -282,7 +278,7 @@ class Calibration:
                 t.equipment or "mounted", v
             )
             model = assemble(cfg)
-            speed = None if t.speed_kmh is None else t.speed_kmh / 3.6
+            speed = None if t.speed_kmh is None else t.speed_kmh * KMH
             output = t.output or "carbody_centre"
             if t.kind == "frf":
                 f, _ = self.measured[i]

@@ -41,6 +41,8 @@ import traceback
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
+from coupling.model.vehicle import KMH, RIDE_POINTS
+
 #: Version of what a case computes and writes; part of every case id, so that rows written by
 #: an earlier version are computed again instead of being resumed.
 RESULT_FORMAT = 2
@@ -127,7 +129,7 @@ def _against_vehicle(spec, case) -> list:
     for where, m in mounts:
         if m not in schemes:
             out.append(Problem(where, f"unknown mount scheme; choose from {schemes}", m))
-    points = ["carbody_centre", "over_bogie_1", "over_bogie_2", *eq]
+    points = [*RIDE_POINTS, *eq]
     for i, p in enumerate(spec.outputs.points):
         if p not in points:
             out.append(Problem(f"outputs.points[{i}]", f"unknown output point; choose from {points}", p))
@@ -298,10 +300,9 @@ def _compute(study: Study, params: dict, cache_dir) -> dict:
     s = {**study.settings, **params}
     v = _vehicle_for(study, params, cache_dir)
     model = assemble(v)
-    speed = float(s["speed_kmh"]) / 3.6
+    speed = float(s["speed_kmh"]) * KMH
     eq_names = [e.name for e in v.equipment]
-    lb = v.bogie_half_distance
-    known = {"carbody_centre": 0.0, "over_bogie_1": lb, "over_bogie_2": -lb}
+    known = v.ride_points()
     points = {p: known[p] for p in study.points if p in known}
     equipment = [p for p in study.points if p in eq_names]
     unknown = [p for p in study.points if p not in known and p not in eq_names]

@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from coupling.model.vehicle import station_name
 from fem import Beam, assemble_beam, assemble_timoshenko, timoshenko_uniform
 from fem.sections import box_section, car_section
 from fem.shell import Opening, ShellCarbody, Wall, assemble_shell
@@ -232,7 +233,7 @@ def lateral_offsets(spec) -> dict:
     """``{station: lateral offset [m]}`` of the left/right pairs (secondary seats, mounts)."""
     y = spec.secondary.lateral_offset_m
     out = {"secondary_1": y, "secondary_2": y}
-    out.update({f"mount_{e.name}": e.lateral_offset_m for e in spec.equipment})
+    out.update({station_name(e.name): e.lateral_offset_m for e in spec.equipment})
     return out
 
 

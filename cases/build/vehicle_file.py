@@ -23,12 +23,12 @@ from coupling import (
     ThreeElement,
     Vehicle,
 )
+from coupling.model.vehicle import KMH, station_name
 from reduction import ModalBasis
 
 from cases.inputs.errors import InputError, Problem
 from cases.inputs.schema import MountSpec, VehicleFile, validate, vehicle_rules
 
-KMH = 1 / 3.6  # m/s per km/h
 
 
 @dataclass(frozen=True)
@@ -139,7 +139,7 @@ def station_points(spec: VehicleFile) -> dict:
     lb = spec.bogie.half_distance_m
     s1, s2 = Vehicle.SECONDARY_STATIONS
     points = {"carbody_centre": 0.0, s1: lb, s2: -lb}
-    points.update({f"mount_{e.name}": e.xi_m for e in spec.equipment})  # Equipment.station
+    points.update({station_name(e.name): e.xi_m for e in spec.equipment})
     return points
 
 

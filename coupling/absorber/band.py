@@ -332,12 +332,7 @@ class BandProblem:
         self.spectrum = spectrum
         self.speeds_m_s = np.array([positive("speed", s, "m/s") for s in np.atleast_1d(speeds_m_s)])
         self.objective_name = objective
-        lb = vehicle.bogie_half_distance
-        self.points = (
-            {"carbody_centre": 0.0, "over_bogie_1": lb, "over_bogie_2": -lb}
-            if points is None
-            else dict(points)
-        )
+        self.points = vehicle.ride_points() if points is None else dict(points)
         lo, hi = spectrum.band(lam_band)
         self.lam_band = (lo, hi)
         v = self.speeds_m_s

@@ -17,6 +17,18 @@ from reduction.basis import ModalBasis
 from ..checks import positive
 from .mounts import Mount, Rigid
 
+#: m/s per km/h: speeds are km/h only at the edges (files, command line, messages, tables).
+KMH = 1 / 3.6
+
+
+#: The carbody points the ride is read at (see :meth:`Vehicle.ride_points`).
+RIDE_POINTS = ("carbody_centre", "over_bogie_1", "over_bogie_2")
+
+
+def station_name(unit: str) -> str:
+    """The carbody station (in a :class:`ModalBasis`) of the mounts of the unit named ``unit``."""
+    return f"mount_{unit}"
+
 
 @dataclass(frozen=True)
 class Carbody:
@@ -136,7 +148,7 @@ class Equipment:
     @property
     def station(self) -> str:
         """Name of the carbody station of this unit's mounts in a :class:`ModalBasis`."""
-        return f"mount_{self.name}"
+        return station_name(self.name)
 
     @property
     def is_rigid(self) -> bool:
@@ -204,6 +216,12 @@ class Vehicle:
 
     #: Names of the secondary-spring stations (bogie 1 at +l_b, bogie 2 at −l_b) in a ModalBasis.
     SECONDARY_STATIONS = ("secondary_1", "secondary_2")
+
+    def ride_points(self) -> dict:
+        """The carbody points the ride is read at: ``{name: ξ [m]}``, the centre and the floor
+        over each bogie."""
+        lb = self.bogie_half_distance
+        return dict(zip(RIDE_POINTS, (0.0, lb, -lb), strict=True))
 
     @property
     def wheelset_xi(self) -> np.ndarray:

@@ -17,6 +17,7 @@ from reduction.budget import check_fits
 
 from ..checks import positive
 from ..model.assembly import assemble
+from ..model.vehicle import KMH
 from .indices import psd_response, rms, sperling_filter, sperling_line_sum
 from .timedomain import TimeSolver, check_record_size, settle_time
 from .track import Profile, TrackSpectrum, synthesize_ifft, wheelset_inputs
@@ -50,7 +51,7 @@ class RideSweep:
     @property
     def speeds_kmh(self) -> np.ndarray:
         """Speeds [km/h], rounded to 1e-9 so that 240 stays 240 after the m/s round trip."""
-        return np.round(self.speeds_m_s * 3.6, 9)
+        return np.round(self.speeds_m_s / KMH, 9)
 
     def get(self, scheme, quantity, output) -> np.ndarray:
         """Values over speed of one scheme, quantity and output."""
@@ -69,7 +70,7 @@ class RideSweep:
         for s in self.schemes:
             for i, v in enumerate(self.speeds_m_s):
                 for j, o in enumerate(self.outputs):
-                    row = {"scheme": s, "speed_kmh": round(v * 3.6, 6), "output": o}
+                    row = {"scheme": s, "speed_kmh": round(v / KMH, 6), "output": o}
                     row.update({q: float(self.values[s][q][i, j]) for q in QUANTITIES})
                     rows.append(row)
         return rows
@@ -96,7 +97,7 @@ def check_duration(spectrum: TrackSpectrum | None, speed_min_m_s: float, duratio
         if duration < 1 / f_min:
             raise ValueError(
                 f"duration = {duration} s is too short for the lowest input frequency {f_min:.3f} Hz "
-                f"(wavelength {hi} m at {speed_min_m_s * 3.6:.0f} km/h): it needs at least {1 / f_min:.1f} s"
+                f"(wavelength {hi} m at {speed_min_m_s / KMH:.0f} km/h): it needs at least {1 / f_min:.1f} s"
             )
     if duration < 5.0:
         raise ValueError(f"duration = {duration} s is shorter than one 5 s Sperling window")
@@ -128,14 +129,14 @@ def warn_uncovered_band(spectrum: TrackSpectrum, speeds_m_s, lam_band=None) -> N
     for v in np.atleast_1d(speeds_m_s):
         if v / hi > RIDE_BAND_BOTTOM_HZ:
             warnings.warn(
-                f"at {v * 3.6:.0f} km/h the {spectrum.name} spectrum (longest wavelength {hi} m) starts at "
+                f"at {v / KMH:.0f} km/h the {spectrum.name} spectrum (longest wavelength {hi} m) starts at "
                 f"{v / hi:.2f} Hz, above the {RIDE_BAND_BOTTOM_HZ:g} Hz bottom of the ride band: the speed is beyond "
                 "the spectrum's range and the ride indices miss the carbody's bounce and pitch input",
                 stacklevel=3,
             )
         if v / lo < RIDE_BAND_TOP_HZ:
             warnings.warn(
-                f"at {v * 3.6:.0f} km/h the {spectrum.name} spectrum (shortest wavelength {lo} m) excites only "
+                f"at {v / KMH:.0f} km/h the {spectrum.name} spectrum (shortest wavelength {lo} m) excites only "
                 f"up to {v / lo:.1f} Hz, below the {RIDE_BAND_TOP_HZ:g} Hz top of the ride band: the ride "
                 "indices miss the track input above it",
                 stacklevel=3,
@@ -164,7 +165,7 @@ def synthetic_profile(
     n = speed_m_s * duration / dx
     # the IFFT holds the grid, its spectrum and the profile: about 64 bytes a sample
     check_fits(
-        f"a track profile of {n:.3g} samples ({duration:g} s at {speed_m_s * 3.6:.0f} km/h)",
+        f"a track profile of {n:.3g} samples ({duration:g} s at {speed_m_s / KMH:.0f} km/h)",
         64 * n,
         "shorten the duration",
     )
@@ -202,7 +203,7 @@ def ride_record(solver: TimeSolver, profile: Profile, speed_m_s: float, duration
         need = speed_m_s * t[-1] + np.ptp(model.vehicle.wheelset_xi)
         if need > profile.length:
             raise ValueError(
-                f"the profile is {profile.length:.0f} m long; {duration} s at {speed_m_s * 3.6:.0f} km/h (with a "
+                f"the profile is {profile.length:.0f} m long; {duration} s at {speed_m_s / KMH:.0f} km/h (with a "
                 f"{t[n_settle]:.1f} s lead-in) needs {need:.0f} m: shorten --duration or lower the speeds"
             )
     return solver.run(wheelset_inputs(profile, model.vehicle.wheelset_xi, speed_m_s, t)), n_settle
@@ -275,8 +276,7 @@ def ride_sweep(
     lo, hi = spectrum.band(lam_band) if profile is None else (None, None)
     first = next(iter(schemes.values()))
     if points is None:
-        lb = first.bogie_half_distance
-        points = {"carbody_centre": 0.0, "over_bogie_1": lb, "over_bogie_2": -lb}
+        points = first.ride_points()
     models = {name: assemble(v) for name, v in schemes.items()}
     for m in models.values():
         settle_time(m)  # refuse a vehicle that does not settle before any work is done
