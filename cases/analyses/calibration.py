@@ -41,7 +41,7 @@ from cases.inputs.errors import InputError, Problem
 from cases.inputs.schema import CalibrationFile, VehicleFile, calibration_rules, validate, vehicle_rules
 from coupling import Rigid, assemble, frequency_response
 from coupling.model.frf import local_extrema, parabola_vertex
-from coupling.model.vehicle import KMH, RIDE_POINTS
+from coupling.model.vehicle import RIDE_POINTS
 from reduction.cache import MemoryCache
 
 GRID_STEP_HZ = 0.01
@@ -278,7 +278,7 @@ class Calibration:
                 t.equipment or "mounted", v
             )
             model = assemble(cfg)
-            speed = None if t.speed_kmh is None else t.speed_kmh * KMH
+            speed = None if t.speed_kmh is None else t.speed_kmh / 3.6
             output = t.output or "carbody_centre"
             if t.kind == "frf":
                 f, _ = self.measured[i]

@@ -29,7 +29,6 @@ from coupling import (
 )
 from coupling.absorber import theory as dva
 from coupling.absorber import tuning as D
-from coupling.model.vehicle import KMH
 from coupling.ride.sweep import ride_sweep
 from coupling.ride.track import track_spectrum
 from reduction.io import atomic_write
@@ -140,7 +139,7 @@ def ride_over_speed(v, t3, eq_name: str):
     return ride_sweep(
         schemes,
         track_spectrum(RIDE["track"]),
-        RIDE_SPEEDS_KMH * KMH,
+        RIDE_SPEEDS_KMH / 3.6,
         duration=RIDE["duration_s"],
         seed=RIDE["seed"],
         progress=False,

@@ -41,7 +41,7 @@ import traceback
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-from coupling.model.vehicle import KMH, RIDE_POINTS
+from coupling.model.vehicle import RIDE_POINTS
 
 #: Version of what a case computes and writes; part of every case id, so that rows written by
 #: an earlier version are computed again instead of being resumed.
@@ -300,7 +300,7 @@ def _compute(study: Study, params: dict, cache_dir) -> dict:
     s = {**study.settings, **params}
     v = _vehicle_for(study, params, cache_dir)
     model = assemble(v)
-    speed = float(s["speed_kmh"]) * KMH
+    speed = float(s["speed_kmh"]) / 3.6
     eq_names = [e.name for e in v.equipment]
     known = v.ride_points()
     points = {p: known[p] for p in study.points if p in known}

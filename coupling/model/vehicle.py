@@ -18,6 +18,9 @@ from ..checks import positive
 from .mounts import Mount, Rigid
 
 #: m/s per km/h: speeds are km/h only at the edges (files, command line, messages, tables).
+#: (The paper's ride, calibration and studies still divide by 3.6: the two differ in the last
+#: bit for some speeds, which moves a synthetic profile's length by a sample and its RMS by up
+#: to 2e-5; they are to be made one in a step that says so.)
 KMH = 1 / 3.6
 
 
