@@ -175,30 +175,76 @@ def export_vtu(basis: ModalBasis, path) -> Path:
 
 
 def export_uff(basis: ModalBasis, path) -> Path:
-    """Write the mode shapes of ``basis`` to ``path`` as UFF, through pyuff: dataset 164 (SI
-    units), dataset 2411 (nodes in double precision: the stations at (ξ, 0, 0) [m] and, for each
-    station that is a left/right pair at a lateral offset y, two nodes at (ξ, ±y, 0) holding the
-    pair's mean value) and one dataset 55 per mode (real normal mode, z displacement [m], modal
-    mass [kg], damping ratio). Dataset 55 keeps 6 significant digits (its E13.5 fields)."""
-    import pyuff
-
-    path = Path(path)
+    """Write the mode shapes of ``basis`` to ``path`` as UFF (:func:`write_uff_modes`): the
+    stations at (ξ, 0, 0) [m] and, for each station that is a left/right pair at a lateral
+    offset y, two nodes at (ξ, ±y, 0) holding the pair's mean value; z displacement [m], modal
+    mass [kg] and damping ratio per mode. Dataset 55 keeps 6 significant digits (its E13.5
+    fields)."""
     offsets = basis.source.get("lateral_offsets_m", {})
     pairs = [(name, float(offsets[name])) for name in basis.point_values if offsets.get(name, 0) > 0]
     x = np.concatenate([basis.xi, *([basis.points[n]] * 2 for n, _ in pairs)])
     y = np.concatenate([np.zeros_like(basis.xi), *([y, -y] for _, y in pairs)])
     values = np.vstack([basis.shapes, *(np.tile(basis.point_values[n], (2, 1)) for n, _ in pairs)])
-    nodes = np.arange(1, x.size + 1)
+    shapes = np.zeros((basis.n_modes, x.size, 3))
+    shapes[:, :, 2] = values.T
+    return write_uff_modes(
+        path,
+        np.column_stack([x, y, np.zeros_like(x)]),
+        basis.f_hz,
+        shapes,
+        modal_mass=basis.modal_mass,
+        damping_ratio=basis.damping_ratio,
+        names=[f"mode {k + 1} {lab}" for k, lab in enumerate(basis.labels)],
+        model=basis.source.get("model", ""),
+    )
+
+
+def write_uff_modes(
+    path, nodes, f_hz, shapes, *, modal_mass=None, damping_ratio=None, names=None, model="", length_unit_m=1.0
+) -> Path:
+    """Write real normal modes to ``path`` as UFF through pyuff, atomically: dataset 164 (SI
+    units), dataset 2411 (``nodes`` (n, 3) [m], numbered from 1, double precision) and one
+    dataset 55 per mode (``f_hz`` [Hz], translations ``shapes`` (n_modes, n, 3) [m]).
+
+    ``modal_mass`` [kg] per mode, or None for modes without one (a modal test's: unscaled
+    shapes, modal mass 0 in the file); ``damping_ratio`` [-] (default 0); ``names`` the
+    datasets' first id line (default ``mode <n>``). ``length_unit_m``: metres per length unit
+    of the values given (dataset 164's length factor is its inverse; force in N)."""
+    import pyuff
+
+    path = Path(path)
+    nodes = np.asarray(nodes, dtype=float)
+    shapes = np.asarray(shapes, dtype=float)
+    f_hz = np.asarray(f_hz, dtype=float)
+    n_modes = f_hz.size
+    if shapes.shape != (n_modes, nodes.shape[0], 3):
+        raise ValueError(
+            f"shapes must be (n_modes, n_nodes, 3) = {(n_modes, nodes.shape[0], 3)}, got {shapes.shape}"
+        )
+    mm = (
+        np.zeros(n_modes)
+        if modal_mass is None
+        else np.broadcast_to(np.asarray(modal_mass, float), (n_modes,))
+    )
+    zeta = (
+        np.zeros(n_modes)
+        if damping_ratio is None
+        else np.broadcast_to(np.asarray(damping_ratio, float), (n_modes,))
+    )
+    names = names or [f"mode {k + 1}" for k in range(n_modes)]
+    ids = np.arange(1, nodes.shape[0] + 1)
 
     def write(tmp):
         Path(tmp).unlink(missing_ok=True)
         uff = pyuff.UFF(tmp)
         uff.write_sets(
             pyuff.prepare_164(
-                units_code=1,
-                units_description="SI: meter, newton",
+                units_code=1 if length_unit_m == 1.0 else 9,
+                units_description="SI: meter, newton"
+                if length_unit_m == 1.0
+                else f"{length_unit_m:g} m, newton",
                 temp_mode=2,
-                length=1.0,
+                length=1.0 / length_unit_m,
                 force=1.0,
                 temp=1.0,
                 temp_offset=273.15,
@@ -208,38 +254,38 @@ def export_uff(basis: ModalBasis, path) -> Path:
         )
         uff.write_sets(
             pyuff.prepare_2411(
-                node_nums=nodes,
-                def_cs=np.zeros_like(nodes),
-                disp_cs=np.zeros_like(nodes),
-                color=np.ones_like(nodes),
-                x=x,
-                y=y,
-                z=np.zeros_like(x),
+                node_nums=ids,
+                def_cs=np.zeros_like(ids),
+                disp_cs=np.zeros_like(ids),
+                color=np.ones_like(ids),
+                x=nodes[:, 0],
+                y=nodes[:, 1],
+                z=nodes[:, 2],
                 return_full_dict=True,
             ),
             mode="add",
         )
-        for k in range(basis.n_modes):
+        for k in range(n_modes):
             dset = pyuff.prepare_55(
                 model_type=1,
-                id1=f"mode {k + 1} {basis.labels[k]}",
+                id1=names[k],
                 analysis_type=2,
                 data_ch=2,
                 spec_data_type=8,
                 load_case=1,
                 mode_n=k + 1,
-                freq=float(basis.f_hz[k]),
-                modal_m=float(basis.modal_mass[k]),
-                modal_damp_vis=float(basis.damping_ratio[k]),
+                freq=float(f_hz[k]),
+                modal_m=float(mm[k]),
+                modal_damp_vis=float(zeta[k]),
                 modal_damp_his=0.0,
-                id2=basis.source.get("model", ""),
+                id2=model,
                 id3="NONE",
                 id4="NONE",
                 id5="NONE",
-                node_nums=nodes,
-                r1=np.zeros_like(x),
-                r2=np.zeros_like(x),
-                r3=values[:, k],
+                node_nums=ids,
+                r1=shapes[k, :, 0],
+                r2=shapes[k, :, 1],
+                r3=shapes[k, :, 2],
                 return_full_dict=True,
             )
             for key in ("r4", "r5", "r6"):  # 3 values per node: translations only

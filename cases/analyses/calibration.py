@@ -227,10 +227,17 @@ class Calibration:
                 )
             self.parts.append(parts)
             start.append(float(value))
-        self.measured = {}
+        self.measured, self.mode_targets = {}, {}
         for i, t in enumerate(self.spec.target):
             if t.kind == "frf":
                 self.measured[i] = _read_measured((self.path.parent / t.path).resolve())
+            if t.kind == "modes":
+                from carbody.analyses.modal_test import ModesTarget
+
+                try:
+                    self.mode_targets[i] = ModesTarget(t, i, self.path.parent, vspec, self.vehicle_path)
+                except (ValueError, FileNotFoundError) as exc:
+                    problems.append(Problem(f"target[{i}].path", str(exc), t.path))
             out = t.output or "carbody_centre"
             names = [*RIDE_POINTS, *(e["name"] for e in self.data.get("equipment", []))]
             if out not in names:
@@ -265,9 +272,14 @@ class Calibration:
         """What each target measures on the vehicle at ``values``: a frequency [Hz], or for a
         measured FRF the model's |H| at the file's frequencies in the band."""
         self.evaluations += 1
-        _, v = self.vehicle_at(values)
+        v = None
+        if len(self.mode_targets) < len(self.spec.target):  # a target that needs the vehicle
+            _, v = self.vehicle_at(values)
         out = []
         for i, t in enumerate(self.spec.target):
+            if t.kind == "modes":
+                out.append(self.mode_targets[i].compare(self.data_at(values)))
+                continue
             if t.kind == "mode":
                 labels = v.carbody.modes.labels
                 if t.label not in labels:
@@ -298,6 +310,8 @@ class Calibration:
                 f, mag = self.measured[i]
                 sel = (f >= t.band_hz[0]) & (f <= t.band_hz[1])
                 res.extend(t.weight * (np.log(a) - np.log(mag[sel])) / np.sqrt(np.count_nonzero(sel)))
+            elif t.kind == "modes":
+                res.extend(self.mode_targets[i].residuals(a))
             else:
                 res.append(t.weight * (a / t.value_hz - 1.0))
         return np.asarray(res)
@@ -310,6 +324,10 @@ class Calibration:
         t0 = time.perf_counter()
         self.evaluations = 0
         x_file = np.log(self.start)
+        if self.mode_targets:  # which measured modes enter the fit: those paired at the start
+            for i, c in enumerate(self.achieved(self.start)):
+                if i in self.mode_targets:
+                    self.mode_targets[i].start(c)
         best = self._local(x_file)
         fits, global_stage = 1, None
         meta = self.spec.calibration
@@ -368,6 +386,8 @@ class Calibration:
             if t.kind == "frf":
                 mag = self.measured[i][1][self._band(i)]
                 out.append(float(np.sqrt(np.mean((np.log(a) - np.log(mag)) ** 2))))
+            elif t.kind == "modes":
+                out.append(self.mode_targets[i].measure(a))
             else:
                 out.append(a / t.value_hz - 1.0)
         return out
@@ -417,16 +437,19 @@ class Calibration:
         judged = self._judged(measure1)
         targets = []
         for i, t in enumerate(self.spec.target):
+            measured = t.kind in ("frf", "modes")  # judged by a measure, not one frequency
             row = {
                 "kind": t.kind,
                 "what": self._what(i),
-                "target": None if t.kind == "frf" else t.value_hz,
-                "start": measure0[i] if t.kind == "frf" else before[i],
-                "achieved": measure1[i] if t.kind == "frf" else after[i],
+                "target": None if measured else t.value_hz,
+                "start": measure0[i] if measured else before[i],
+                "achieved": measure1[i] if measured else after[i],
                 "residual_rel": measure1[i],
                 "tolerance": t.tolerance if t.kind == "frf" else self.spec.calibration.tolerance,
                 "met": judged[i],
             }
+            if t.kind == "modes":
+                row.update(self._modes_row(i, before[i], after[i]))
             targets.append(row)
         paths = [p.path for p in self.spec.parameter]
         return CalibrationResult(
@@ -453,8 +476,28 @@ class Calibration:
             global_stage=global_stage,
         )
 
+    def _modes_row(self, i: int, before, after) -> dict:
+        """A modes target's part of its row: each measured mode before and after, the MAC
+        matrices (measured × model), where the pairing changed, the solves it took."""
+        mt = self.mode_targets[i]
+        return {
+            "mac_threshold": mt.threshold,
+            "modes": mt.rows(before, after),
+            "not_matched": [mt.measured.names[k] for k in range(mt.measured.n_modes) if after.pairs[k] < 0],
+            "mac_before": before.mac.tolist(),
+            "mac_after": after.mac.tolist(),
+            "model_before": {"labels": list(before.labels), "f_hz": before.f_model.tolist()},
+            "model_after": {"labels": list(after.labels), "f_hz": after.f_model.tolist()},
+            "pair_changes": mt.pair_changes(),
+            "sensor_distance_max_m": float(after.sensor_distance_m.max()),
+            "shell_solves": mt.solves,
+            "shell_solve_seconds": mt.solve_seconds,
+        }
+
     def _what(self, i: int) -> str:
         t = self.spec.target[i]
+        if t.kind == "modes":
+            return self.mode_targets[i].what()
         if t.kind == "frf":
             return f"{t.output or 'carbody_centre'} |H| in {t.band_hz} Hz ({t.path})"
         if t.kind == "mode":
@@ -525,6 +568,15 @@ def write_outputs(cal: Calibration, result: CalibrationResult, out: Path) -> lis
         write_text(out / "calibration.md", report(cal, result)),
     ]
     files.append(atomic_write(out / "calibration.png", lambda p: plots.calibration(result, p, cal.name)))
+    for t in result.targets:
+        if t["kind"] == "modes":
+            for when in ("before", "after"):
+                files.append(
+                    atomic_write(
+                        out / f"mac_{when}.png",
+                        lambda p, w=when: plots.mac_matrix(t, w, p, cal.name),  # noqa: B023
+                    )
+                )
     return files
 
 
@@ -569,6 +621,11 @@ def report(cal: Calibration, result: CalibrationResult) -> str:
             lines.append(
                 f"| {t['what']} | measured | RMS log error {t['start']:.4f} | {t['achieved']:.4f} | – | {mark[t['met']]} |"
             )
+        elif t["kind"] == "modes":
+            lines.append(
+                f"| {t['what']} | measured | largest frequency error {_pct(t['start'])} | {_pct(t['achieved'])} | – | "
+                f"{mark[t['met']]} |"
+            )
         else:
             lines.append(
                 f"| {t['what']} | {t['target']:g} Hz | {t['start']:.4f} Hz | {t['achieved']:.6f} Hz | "
@@ -605,5 +662,64 @@ def report(cal: Calibration, result: CalibrationResult) -> str:
         if abs(result.correlation[i][j]) > 0.95
     ]
     lines.append("Strongly correlated pairs (|r| > 0.95): " + (", ".join(strong) if strong else "none") + ".")
+    for t in result.targets:
+        if t["kind"] == "modes":
+            lines += modes_report(t)
     lines.append("")
     return "\n".join(lines)
+
+
+def _pct(x) -> str:
+    return "–" if x is None or not np.isfinite(x) else f"{100 * x:.3g} %"
+
+
+def modes_report(t: dict) -> list[str]:
+    """A modes target in Markdown: each measured mode's pair before and after the fit, the
+    modes not matched, where the pairing changed, and the MAC matrices."""
+    lines = [
+        "",
+        f"## {t['what']}",
+        "",
+        f"Pairs by MAC at the sensors (one-to-one, MAC at least {t['mac_threshold']:g}); "
+        f"{t['shell_solves']} shell solves took {t['shell_solve_seconds']:.1f} s; "
+        f"sensors at most {1000 * t['sensor_distance_max_m']:.0f} mm from their model nodes.",
+        "",
+        "| measured mode | test [Hz] | in fit | model mode before | error before | MAC before | model mode after | error after | MAC after |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+
+    def side(e):
+        if not e["paired"]:
+            return f"none (best {e['best_label']})", "–", f"{e['mac']:.3f}"
+        return (
+            f"{e['label']} {e['f_hz']:.4f} Hz",
+            f"{100 * e['frequency_error_rel']:+.3g} %",
+            f"{e['mac']:.4f}",
+        )
+
+    for m in t["modes"]:
+        b, a = side(m["before"]), side(m["after"])
+        lines.append(
+            f"| {m['measured']} | {m['f_hz']:.4f} | {'yes' if m['in_fit'] else '**no**'} | {' | '.join(b)} | {' | '.join(a)} |"
+        )
+    lines.append("")
+    if t["not_matched"]:
+        lines.append(
+            "Not matched by any model mode (MAC below the threshold), reported and not forced: "
+            + ", ".join(t["not_matched"])
+            + "."
+        )
+    changes = t["pair_changes"]
+    if changes:
+        lines.append(
+            f"The pairing changed {len(changes)} time(s) during the fit: "
+            + "; ".join(
+                f"evaluation {c['evaluation']}: {c['measured']} {c['from']} → {c['to']}" for c in changes[:10]
+            )
+            + ("; …" if len(changes) > 10 else "")
+            + "."
+        )
+    else:
+        lines.append("The pairing did not change during the fit.")
+    lines += ["", "![MAC before the fit](mac_before.png) ![MAC after the fit](mac_after.png)"]
+    return lines

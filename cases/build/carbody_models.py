@@ -490,3 +490,69 @@ def with_modes(case, basis: ModalBasis):
     """The case's vehicle with other carbody modes."""
     v = case.vehicle
     return replace(v, carbody=replace(v.carbody, modes=basis))
+
+
+@dataclass(frozen=True)
+class SurfaceModes:
+    """Elastic modes of the whole shell on every node, to compare with a modal test's sensors.
+
+    Attributes
+    ----------
+    nodes : ndarray, shape (n_nodes, 3)
+        Shell nodes [m]: x from the carbody's end, y lateral, z up from the floor.
+    f_hz : ndarray, shape (n_modes,)
+        Elastic natural frequencies [Hz], ascending.
+    translations : ndarray, shape (n_nodes, 3, n_modes)
+        Mass-normalised translations [m per unit modal coordinate].
+    labels : tuple of str
+        What each mode is (:func:`carbody.reduction.identify.identify_modes`); a ``LOCAL`` mode
+        gets its number among the elastic modes (``LOCAL-5``).
+    n_dofs : int
+    mesh_size : float
+        Element size [m].
+    seconds : float
+        Assembly and solution [s].
+    """
+
+    nodes: np.ndarray
+    f_hz: np.ndarray
+    translations: np.ndarray
+    labels: tuple
+    n_dofs: int
+    mesh_size: float
+    seconds: float
+
+
+def surface_modes(carbody, mesh_size: float, n_elastic: int, path="") -> SurfaceModes:
+    """The lowest ``n_elastic`` elastic modes of the whole shell (no symmetry: a test measures
+    the antisymmetric modes too), solved at :data:`EI_REF` and scaled to the carbody's EI.
+
+    Parameters
+    ----------
+    carbody : CarbodyDescription or vehicle file
+    mesh_size : float
+        Element size [m].
+    n_elastic : int
+    path : str
+        The file the carbody came from, for messages.
+    """
+    cb = _described(carbody)
+    t0 = time.perf_counter()
+    ref = replace(cb, bending_stiffness_n_m2=EI_REF)
+    shell = shell_carbody(ref, path)
+    check_shell_mesh(shell, mesh_size, False, f"{path}: carbody.modes: ")
+    fe = assemble_shell(shell, mesh_size, half=False)
+    sm = solve_shell(fe, n_elastic)
+    scale = float(np.sqrt(cb.bending_stiffness_n_m2 / EI_REF))
+    vec = sm.elastic_vectors.reshape(fe.nodes.shape[0], 6, -1)[:, :3, :]
+    labels = [lab if lab != "LOCAL" else f"LOCAL-{k + 1}" for k, lab in enumerate(sm.identification.labels)]
+    labels = [lab if labels.count(lab) == 1 else f"{lab}-{k + 1}" for k, lab in enumerate(labels)]
+    return SurfaceModes(
+        fe.nodes,
+        sm.identification.f_hz * scale,
+        np.ascontiguousarray(vec),
+        tuple(labels),
+        int(fe.n_solved),
+        float(mesh_size),
+        time.perf_counter() - t0,
+    )

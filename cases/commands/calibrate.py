@@ -32,6 +32,15 @@ def _lines(cal, result) -> list[str]:
     for t in result.targets:
         if t["kind"] == "frf":
             lines.append(f"  {t['what']:<60} RMS log error {t['start']:.4f} -> {t['achieved']:.4f}")
+        elif t["kind"] == "modes":
+            lines.append(f"  {t['what']}:")
+            for m in t["modes"]:
+                b, a = m["before"], m["after"]
+                pair = f"{a['label']} {a['f_hz']:.4f} Hz" if a["paired"] else "no pair (not matched)"
+                err = "" if not a["paired"] else f" ({100 * a['frequency_error_rel']:+.2e} %)"
+                lines.append(
+                    f"    {m['measured']:<22} {m['f_hz']:>9.4f} Hz: {pair}{err}, MAC {b['mac']:.3f} -> {a['mac']:.3f}"
+                )
         else:
             lines.append(
                 f"  {t['what']:<60} {t['target']:>8g} Hz: {t['achieved']:.6f} Hz ({100 * t['residual_rel']:+.2e} %)"

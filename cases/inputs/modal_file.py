@@ -114,10 +114,13 @@ def _nodes(path, sets, lf) -> tuple[np.ndarray, np.ndarray]:
     return nums, xyz
 
 
-def read_uff(path, length_unit=None) -> dict:
-    """Nodes [m] (n, 3), and per mode f [Hz], modal mass [kg, SI-consistent], damping ratio and
-    translations [m] (n, 3) of a UFF file, on the nodes the modes give (every mode must give
-    each of them once)."""
+def read_uff(path, length_unit=None, *, require_mass=True) -> dict:
+    """Nodes [m] (n, 3), and per mode f [Hz], modal mass [kg, SI-consistent], damping ratio,
+    translations [m] (n, 3), name (the dataset's first id line) and number of a UFF file, on
+    the nodes the modes give (every mode must give each of them once).
+
+    ``require_mass=False`` accepts modes without a modal mass (a modal test's, whose shapes are
+    unscaled): their modal mass is NaN."""
     path = Path(path)
     sets = _uff_sets(path)
     lf, ff, units = _units(path, sets, length_unit)
@@ -132,12 +135,14 @@ def read_uff(path, length_unit=None) -> dict:
         raise _fail(path, f"the modes name nodes {missing[:10]} that no node dataset defines")
     rows_of = np.array([index[n] for n in used])
     col = {n: i for i, n in enumerate(used)}
-    f, mm, zeta, shapes = [], [], [], []
+    f, mm, zeta, shapes, names, numbers = [], [], [], [], [], []
     for k, s in enumerate(modes):
         what = f"mode {k + 1} ({float(s.get('freq', 0)):.3f} Hz)"
         m = float(s.get("modal_m", 0.0) or 0.0)
         if not m > 0:
-            raise _fail(path, f"{what} has no modal mass (dataset 55 modal_m)")
+            if require_mass:
+                raise _fail(path, f"{what} has no modal mass (dataset 55 modal_m)")
+            m = np.nan
         given = [int(n) for n in s["node_nums"]]
         if len(set(given)) != len(given):
             raise _fail(path, f"{what} gives a node more than once")
@@ -148,14 +153,20 @@ def read_uff(path, length_unit=None) -> dict:
         for c, key in enumerate(("r1", "r2", "r3")):
             r[rows, c] = np.real(np.asarray(s[key], dtype=complex))
         values = (float(s["freq"]), m, float(s.get("modal_damp_vis", 0.0) or 0.0))
-        if not (np.all(np.isfinite(r)) and np.all(np.isfinite(values))):
+        mass_ok = np.isnan(m) or np.isfinite(m)  # NaN: no modal mass, accepted above
+        if not (np.all(np.isfinite(r)) and np.isfinite(values[0]) and np.isfinite(values[2]) and mass_ok):
             raise _fail(path, f"{what} holds non-finite values")
         # φ in m and m in kg·m² per unit² keep φ²/m, the file's physics (module docstring)
         shapes.append(r / lf)
         mm.append(m / (lf * ff))
         f.append(values[0])
         zeta.append(values[2])
+        names.append(str(s.get("id1", "") or "").strip() or f"mode {k + 1}")
+        numbers.append(int(s.get("mode_n", k + 1) or k + 1))
     return {
+        "node_ids": np.array(used, dtype=int),
+        "names": names,
+        "numbers": numbers,
         "nodes": xyz[rows_of],
         "f_hz": np.array(f),
         "modal_mass": np.array(mm),

@@ -923,10 +923,28 @@ class ParameterSpec(Table):
         return self
 
 
-class TargetSpec(Table):
-    """``[[target]]``: an FRF peak of a configuration, a carbody mode, or a measured FRF."""
+#: The keys only ``kind = "modes"`` uses.
+MODES_KEYS = (
+    "axis",
+    "vertical",
+    "centre_m",
+    "floor_m",
+    "length_unit",
+    "modes",
+    "labels",
+    "mac_threshold",
+    "frequency_weight",
+    "mac_weight",
+    "sensor_tolerance_m",
+)
 
-    kind: Literal["frf_peak", "mode", "frf"]
+
+class TargetSpec(Table):
+    """``[[target]]``: an FRF peak of a configuration, a carbody mode, a measured FRF, or the
+    modes of a modal test (``kind = "modes"``: frequencies and shapes at the test's sensors,
+    paired with the shell's by MAC; see :mod:`carbody.analyses.modal_test`)."""
+
+    kind: Literal["frf_peak", "mode", "frf", "modes"]
     value_hz: Positive | None = None
     weight: Positive = 1.0
     equipment: Literal["none", "rigid", "mounted"] | None = None
@@ -937,6 +955,25 @@ class TargetSpec(Table):
     path: str | None = None
     #: an FRF target's largest RMS error of ln|H| [-] to count as met (none: reported, not judged)
     tolerance: Annotated[float, Field(gt=0)] | None = None
+    # --- kind = "modes": the test file's frame and what to use of it
+    axis: Literal["x", "y", "z"] | None = None
+    vertical: Literal["x", "y", "z"] | None = None
+    #: the carbody centre's coordinate along axis [m, file frame] (default: mid-sensors)
+    centre_m: float | None = None
+    #: the floor mid-plane's coordinate along vertical [m, file frame]
+    floor_m: float | None = None
+    length_unit: Literal["m", "cm", "mm", "in", "ft"] | None = None
+    #: the file's mode numbers to use (UFF dataset 55 mode_n), or their names (labels)
+    modes: Annotated[list[Annotated[int, Field(ge=1)]], Field(min_length=1)] | None = None
+    labels: Annotated[list[str], Field(min_length=1)] | None = None
+    #: a measured and a model mode pair only with MAC at or above this [-]
+    mac_threshold: Annotated[float, Field(gt=0, lt=1)] = 0.6
+    #: weight of each pair's relative frequency error [-]
+    frequency_weight: Annotated[float, Field(ge=0)] = 1.0
+    #: weight of each pair's (1 - MAC) [-]
+    mac_weight: Annotated[float, Field(ge=0)] = 1.0
+    #: a sensor farther than this from every model node is refused [m] (default: the mesh size)
+    sensor_tolerance_m: Positive | None = None
 
     @model_validator(mode="after")
     def _keys_of_the_kind(self):
@@ -944,6 +981,7 @@ class TargetSpec(Table):
             "frf_peak": ("value_hz", "equipment", "band_hz"),
             "mode": ("value_hz", "label"),
             "frf": ("path", "band_hz"),
+            "modes": ("path",),
         }[self.kind]
         allowed = (
             set(need)
@@ -952,15 +990,20 @@ class TargetSpec(Table):
                 "frf_peak": {"output", "speed_kmh"},
                 "mode": set(),
                 "frf": {"output", "speed_kmh", "equipment", "tolerance"},
+                "modes": set(MODES_KEYS),
             }[self.kind]
         )
         missing = [k for k in need if getattr(self, k) is None]
-        unused = [k for k in type(self).model_fields if k not in allowed and getattr(self, k) is not None]
+        unused = [k for k in type(self).model_fields if k not in allowed and k in self.model_fields_set]
+        if self.kind == "modes" and self.frequency_weight == 0 and self.mac_weight == 0:
+            missing.append("frequency_weight or mac_weight above 0")
         problems = []
         if missing:
             problems.append(f"kind = '{self.kind}' needs {', '.join(missing)}")
         if unused:
             problems.append(f"{', '.join(unused)} is not used by kind = '{self.kind}'")
+        if self.modes is not None and self.labels is not None:
+            problems.append("give modes (the file's mode numbers) or labels, not both")
         if self.band_hz is not None and not self.band_hz[0] < self.band_hz[1]:
             problems.append(f"band_hz = {self.band_hz} must run from low to high")
         elif self.kind == "frf_peak" and self.value_hz is not None and self.band_hz is not None:

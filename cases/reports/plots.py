@@ -325,20 +325,51 @@ def calibration(result, path, case_name=""):
     """Each target's relative error [%] at the start and after the fit (log scale)."""
     import numpy as np
 
-    rows = [t for t in result.targets if t["kind"] != "frf"]
+    rows = [t for t in result.targets if t["target"] is not None]
     fig, ax = plt.subplots(figsize=(7.5, 0.5 * max(len(result.targets), 2) + 1.5))
     names = [t["what"] for t in result.targets]
-    before = [abs(t["start"] / t["target"] - 1) if t["kind"] != "frf" else t["start"] for t in result.targets]
+    before = [
+        abs(t["start"] / t["target"] - 1) if t["target"] is not None else t["start"] for t in result.targets
+    ]
     after = [abs(t["residual_rel"]) for t in result.targets]
     y = np.arange(len(names))
     ax.barh(y + 0.2, np.maximum(100 * np.asarray(before), 1e-12), height=0.4, label="start", color="0.6")
     ax.barh(y - 0.2, np.maximum(100 * np.asarray(after), 1e-12), height=0.4, label="fitted", color="C0")
     ax.set_yticks(y, names, fontsize=7)
     ax.set_xscale("log")
-    ax.set_xlabel("|relative error| [%] (RMS log error for a measured FRF)")
+    ax.set_xlabel("|relative error| [%] (measured FRF: RMS log error; modal test: largest frequency error)")
     ax.set_title(f"{case_name}: calibration targets before and after ({len(rows)} frequencies)", fontsize=10)
     ax.grid(alpha=0.3, which="both", axis="x")
     ax.legend(fontsize=8)
+    _save(fig, path)
+
+
+def mac_matrix(target: dict, when: str, path, case_name=""):
+    """The MAC matrix of a modes target ``before`` or ``after`` the fit: measured modes (rows)
+    against the model's (columns), the pairs marked."""
+    import numpy as np
+
+    m = np.asarray(target[f"mac_{when}"])
+    model = target[f"model_{when}"]
+    fig, ax = plt.subplots(figsize=(0.42 * m.shape[1] + 3.0, 0.42 * m.shape[0] + 2.2))
+    im = ax.imshow(m, vmin=0.0, vmax=1.0, cmap="Blues", aspect="auto")
+    for k, row in enumerate(target["modes"]):
+        e = row[when]
+        if e["paired"]:
+            ax.add_patch(plt.Rectangle((e["model_mode"] - 1.5, k - 0.5), 1, 1, fill=False, ec="C3", lw=1.5))
+    ax.set_xticks(
+        range(m.shape[1]),
+        [f"{lab} {f:.2f} Hz" for lab, f in zip(model["labels"], model["f_hz"], strict=True)],
+        rotation=90,
+        fontsize=6,
+    )
+    ax.set_yticks(
+        range(m.shape[0]), [f"{r['measured']} {r['f_hz']:.2f} Hz" for r in target["modes"]], fontsize=7
+    )
+    ax.set_xlabel("model mode")
+    ax.set_ylabel("measured mode")
+    fig.colorbar(im, ax=ax, label="MAC [-]", shrink=0.8)
+    ax.set_title(f"{case_name}: MAC {when} the update (pairs outlined)", fontsize=9)
     _save(fig, path)
 
 

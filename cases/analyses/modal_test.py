@@ -1,0 +1,349 @@
+"""A modal test as a calibration target: measured modes paired with the shell's by MAC.
+
+The shell's modes are read at the model nodes nearest the sensors, in the translations the
+test measured, and compared with the measured shapes by the modal assurance criterion (MAC,
+0–1, blind to the shapes' scaling). Each measured mode is paired with one model mode: the
+one-to-one assignment of largest total MAC (:func:`pair_modes`), redone at every evaluation so
+that pairs follow modes that cross while the parameters change. A pair whose MAC is below the
+target's ``mac_threshold`` is no pair: a measured mode the model cannot match is reported, not
+forced. The residuals of a paired mode are ``frequency_weight · (f_model / f_test − 1)`` and
+``mac_weight · (1 − MAC)``.
+
+Which measured modes enter the fit is decided once, at the start values: those paired there.
+The others are reported as not matched (with their best MAC), and left out of the objective so
+that the fit cannot lower its cost by un-pairing a mode.
+"""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+from carbody.build.carbody_models import surface_modes
+from carbody.build.description import carbody_description
+from carbody.inputs.modal_test import matched_nodes, read_measured_modes
+from carbody.reduction.identify import mac
+
+#: Model modes solved per measured mode (and at least MIN_MODEL_MODES): room for the model's
+#: local and antisymmetric modes between the measured ones, and for modes that cross.
+MODEL_MODES_PER_MEASURED = 2
+MIN_MODEL_MODES = 12
+#: Solutions kept in memory: the finite-difference steps of EI reuse the last one.
+KEPT_SOLUTIONS = 4
+
+
+def pair_modes(mac_matrix, threshold: float) -> np.ndarray:
+    """The model mode paired with each measured mode (row), or −1 where there is none.
+
+    The pairing is the one-to-one assignment that maximises the total MAC (Hungarian method,
+    :func:`scipy.optimize.linear_sum_assignment`); a pair whose MAC is below ``threshold`` is
+    dropped.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> pair_modes(np.array([[0.9, 0.1], [0.8, 0.7], [0.2, 0.3]]), 0.5).tolist()
+    [0, 1, -1]
+    """
+    from scipy.optimize import linear_sum_assignment
+
+    m = np.asarray(mac_matrix, dtype=float)
+    rows, cols = linear_sum_assignment(-m)
+    pairs = np.full(m.shape[0], -1)
+    for r, c in zip(rows, cols, strict=True):
+        if m[r, c] >= threshold:
+            pairs[r] = c
+    return pairs
+
+
+@dataclass(frozen=True)
+class ModeComparison:
+    """Measured modes against the model's at one parameter set.
+
+    Attributes
+    ----------
+    mac : ndarray, shape (n_measured, n_model)
+        MAC at the sensors.
+    pairs : ndarray of int, shape (n_measured,)
+        The paired model mode, −1 where none reaches the threshold.
+    f_model : ndarray, shape (n_model,)
+        Model frequencies [Hz].
+    labels : tuple of str
+        What each model mode is.
+    f_test : ndarray, shape (n_measured,)
+        Measured frequencies [Hz].
+    sensor_distance_m : ndarray
+        Distance of each sensor to its model node [m].
+    """
+
+    mac: np.ndarray
+    pairs: np.ndarray
+    f_model: np.ndarray
+    labels: tuple
+    f_test: np.ndarray
+    sensor_distance_m: np.ndarray
+
+    def frequency_error(self) -> np.ndarray:
+        """(f_model / f_test − 1) of each pair [-]; NaN where a measured mode has no pair."""
+        out = np.full(self.pairs.size, np.nan)
+        ok = self.pairs >= 0
+        out[ok] = self.f_model[self.pairs[ok]] / self.f_test[ok] - 1.0
+        return out
+
+    def paired_mac(self) -> np.ndarray:
+        """MAC of each pair; a measured mode without one has its best MAC."""
+        rows = np.arange(self.pairs.size)
+        return np.where(self.pairs >= 0, self.mac[rows, np.maximum(self.pairs, 0)], self.mac.max(axis=1))
+
+    def entry(self, k: int) -> dict:
+        """Measured mode ``k``'s pair: model mode (1-based among the elastic modes), label,
+        frequency [Hz], ``frequency_error_rel`` and ``mac`` (JSON data)."""
+        j = int(self.pairs[k])
+        best = int(np.argmax(self.mac[k]))
+        if j < 0:
+            return {
+                "paired": False,
+                "model_mode": None,
+                "label": None,
+                "f_hz": None,
+                "frequency_error_rel": None,
+                "mac": float(self.mac[k, best]),
+                "best_model_mode": best + 1,
+                "best_label": self.labels[best],
+            }
+        return {
+            "paired": True,
+            "model_mode": j + 1,
+            "label": self.labels[j],
+            "f_hz": float(self.f_model[j]),
+            "frequency_error_rel": float(self.f_model[j] / self.f_test[k] - 1.0),
+            "mac": float(self.mac[k, j]),
+        }
+
+
+class ModesTarget:
+    """One ``kind = "modes"`` target: the measured modes, read once, and the shell's modes at
+    any parameter set compared with them.
+
+    Parameters
+    ----------
+    spec : carbody.inputs.schema.TargetSpec
+    index : int
+        The target's place in the calibration file.
+    folder : Path
+        The calibration file's folder (the measured file's path is relative to it).
+    vehicle_spec : carbody.inputs.schema.VehicleFile
+        The starting vehicle (its shell settings: mesh size).
+    vehicle_path : Path
+    """
+
+    def __init__(self, spec, index: int, folder: Path, vehicle_spec, vehicle_path):
+        self.spec = spec
+        self.index = index
+        self.where = f"target[{index}]"
+        self.vehicle_path = vehicle_path
+        m = vehicle_spec.carbody.modes
+        if m.source != "shell":
+            raise ValueError(
+                f"{vehicle_path}: carbody.modes.source = {m.source!r}: a modes target ({self.where}) compares "
+                "shapes at a modal test's sensors on the shell's walls; use source = 'shell'"
+            )
+        from carbody.build.carbody_models import DEFAULT_MESH_SIZE_M
+
+        self.mesh_size = m.mesh_size_m or DEFAULT_MESH_SIZE_M
+        self.path = (folder / spec.path).resolve()
+        self.measured = read_measured_modes(
+            self.path,
+            length=vehicle_spec.carbody.length_m,
+            axis=spec.axis or "x",
+            vertical=spec.vertical or "z",
+            centre_m=spec.centre_m,
+            floor_m=spec.floor_m if spec.floor_m is not None else 0.0,
+            length_unit=spec.length_unit,
+            modes=spec.modes,
+            labels=spec.labels,
+        )
+        self.tolerance_m = spec.sensor_tolerance_m if spec.sensor_tolerance_m is not None else self.mesh_size
+        self.threshold = spec.mac_threshold
+        self.n_model = max(MIN_MODEL_MODES, MODEL_MODES_PER_MEASURED * self.measured.n_modes)
+        self.included = np.arange(self.measured.n_modes)  # decided at the start values (start())
+        self.solves = 0
+        self.solve_seconds = 0.0
+        self.pairings = []  # the pairing of every evaluation, for the report of changes
+        self._kept = OrderedDict()
+        self._vectors = self.measured.vectors()
+
+    # --- the model at a parameter set ------------------------------------------------------------
+
+    def model_modes(self, data: dict):
+        """The shell's modes for the vehicle data ``data`` (kept for the last few parameter sets;
+        an EI change alone only rescales a kept solution)."""
+        from carbody.build.carbody_models import EI_REF
+
+        cb = carbody_description(_validated(data, self.vehicle_path))
+        key = repr(replace(cb, bending_stiffness_n_m2=EI_REF).key())
+        if key in self._kept:
+            self._kept.move_to_end(key)
+            sm, ei = self._kept[key]
+            return replace(sm, f_hz=sm.f_hz * np.sqrt(cb.bending_stiffness_n_m2 / ei))
+        sm = surface_modes(cb, self.mesh_size, self.n_model, self.vehicle_path)
+        self.solves += 1
+        self.solve_seconds += sm.seconds
+        self._kept[key] = (sm, cb.bending_stiffness_n_m2)
+        while len(self._kept) > KEPT_SOLUTIONS:
+            self._kept.popitem(last=False)
+        return sm
+
+    def compare(self, data: dict) -> ModeComparison:
+        """The measured modes against the model's at the vehicle data ``data``."""
+        sm = self.model_modes(data)
+        node, dist = matched_nodes(
+            self.measured.sensors, sm.nodes, self.tolerance_m, self.path, self.measured.node_ids
+        )
+        model = sm.translations[node][self.measured.measured]  # (measured DOFs, n_model)
+        m = mac(self._vectors, model)
+        pairs = pair_modes(m, self.threshold)
+        self.pairings.append(pairs.copy())
+        return ModeComparison(m, pairs, sm.f_hz, sm.labels, self.measured.f_hz, dist)
+
+    # --- the objective ---------------------------------------------------------------------------
+
+    def start(self, comparison: ModeComparison) -> None:
+        """Fix the measured modes that enter the fit: those paired at the start values."""
+        self.included = np.flatnonzero(comparison.pairs >= 0)
+        self.pairings = [comparison.pairs.copy()]
+        if self.included.size == 0:
+            best = comparison.mac.max(axis=1)
+            raise ValueError(
+                f"{self.path}: no measured mode pairs with a model mode at the start (MAC >= mac_threshold = "
+                f"{self.threshold:g}; best MACs {', '.join(f'{b:.2f}' for b in best)}): check the file's frame "
+                "(axis, vertical, centre_m, floor_m) and units"
+            )
+
+    def residuals(self, c: ModeComparison) -> np.ndarray:
+        """Frequency and (1 − MAC) residuals of the included modes, weighted; a mode that lost
+        its pair keeps its best model mode's (so the count of residuals never changes)."""
+        rows = self.included
+        best = np.argmax(c.mac[rows], axis=1)
+        cols = np.where(c.pairs[rows] >= 0, c.pairs[rows], best)
+        s = self.spec
+        rf = s.frequency_weight * (c.f_model[cols] / c.f_test[rows] - 1.0)
+        rm = s.mac_weight * (1.0 - c.mac[rows, cols])
+        return s.weight * np.concatenate([rf, rm])
+
+    def measure(self, c: ModeComparison) -> float:
+        """The largest |relative frequency error| of the included modes; inf where one of them
+        has lost its pair (the target cannot be met then)."""
+        if self.included.size == 0:
+            return np.inf
+        err = c.frequency_error()[self.included]
+        return float(np.inf if np.any(np.isnan(err)) else np.max(np.abs(err)))
+
+    def pair_changes(self) -> list:
+        """Where the pairing changed during the fit: ``{"evaluation", "measured", "from", "to"}``
+        (model modes 1-based, None for no pair)."""
+        out = []
+        for e in range(1, len(self.pairings)):
+            a, b = self.pairings[e - 1], self.pairings[e]
+            for k in np.flatnonzero(a != b):
+                out.append(
+                    {
+                        "evaluation": e,
+                        "measured": self.measured.names[k],
+                        "from": None if a[k] < 0 else int(a[k]) + 1,
+                        "to": None if b[k] < 0 else int(b[k]) + 1,
+                    }
+                )
+        return out
+
+    def what(self) -> str:
+        return f"{self.measured.n_modes} measured modes ({self.path.name}, {self.measured.sensors.shape[0]} sensors)"
+
+    def rows(self, before: ModeComparison, after: ModeComparison) -> list:
+        """Per measured mode: its name, frequency, whether it is in the fit, and its pair
+        ``before`` and ``after`` (:meth:`ModeComparison.entry`)."""
+        out = []
+        for k in range(self.measured.n_modes):
+            a = after.entry(k)
+            out.append(
+                {
+                    "measured": self.measured.names[k],
+                    "number": int(self.measured.numbers[k]),
+                    "f_hz": float(self.measured.f_hz[k]),
+                    "in_fit": bool(k in self.included),
+                    "paired_label": a["label"],
+                    "paired_f_hz": a["f_hz"],
+                    "before": before.entry(k),
+                    "after": a,
+                }
+            )
+        return out
+
+
+def _validated(data: dict, path):
+    from carbody.inputs.schema import VehicleFile, validate, vehicle_rules
+
+    return validate(VehicleFile, data, path, vehicle_rules)
+
+
+def sensor_grid(carbody, n_along: int = 8) -> np.ndarray:
+    """A test lab's usual accelerometer layout on a carbody (a :class:`CarbodyDescription`) in
+    the shell's frame [m]: at ``n_along`` cross-sections, both floor edges, both side walls
+    near their top (above the windows) and the roof's centre line (5 sensors each)."""
+    from carbody.build.carbody_models import section_of
+
+    sec, s = section_of(carbody)
+    L, half = carbody.length_m, 0.5 * s.width_m
+    x = (np.arange(n_along) + 0.5) * L / n_along
+    top = s.side_height_m if s.shape == "car" else s.height_m
+    z_side = top - 0.1 * top
+    per = [(half, 0.0), (-half, 0.0), (half, z_side), (-half, z_side), (0.0, s.height_m)]
+    return np.array([[xi, y, z] for xi in x for y, z in per])
+
+
+def write_virtual_test(
+    path,
+    carbody,
+    mesh_size: float,
+    sensors,
+    n_modes: int,
+    *,
+    noise: float = 0.0,
+    seed: int = 1,
+    unit_m: float = 1.0,
+) -> dict:
+    """Write what a modal test of the shell ``carbody`` would deliver: a UFF file with its
+    lowest ``n_modes`` elastic modes at the model nodes nearest ``sensors`` (shell frame [m]),
+    three translations each, shapes unscaled (each mode by a random factor) and without modal
+    mass; ``noise`` adds to every value a normal error of that share of the mode's RMS value.
+
+    Lengths are written in the file's own frame: centre of the carbody at 0 along x, floor at
+    0 along z, in units of ``unit_m`` metres (dataset 164 says which). Returns the modes'
+    frequencies [Hz] and labels (the model's) and the sensors' model nodes.
+    """
+    from carbody.reduction.io import write_uff_modes
+
+    sm = surface_modes(carbody, mesh_size, n_modes)
+    sensors = np.asarray(sensors, dtype=float)
+    node, _ = matched_nodes(sensors, sm.nodes, np.inf, path, np.arange(1, len(sensors) + 1))
+    rng = np.random.default_rng(seed)
+    shapes = np.transpose(sm.translations[node], (2, 0, 1))  # (n_modes, n_sensors, 3)
+    scale = rng.choice([-1.0, 1.0], n_modes) * rng.uniform(0.5, 2.0, n_modes)
+    shapes = shapes * scale[:, None, None]
+    if noise:
+        rms = np.sqrt(np.mean(shapes**2, axis=(1, 2)))
+        shapes = shapes + noise * rms[:, None, None] * rng.standard_normal(shapes.shape)
+    xyz = sm.nodes[node] - np.array([carbody.length_m / 2, 0.0, 0.0])
+    write_uff_modes(
+        path,
+        xyz / unit_m,
+        sm.f_hz,
+        shapes / unit_m,
+        names=[f"test mode {k + 1}" for k in range(n_modes)],
+        model="virtual modal test (carbody shell)",
+        length_unit_m=unit_m,
+    )
+    return {"f_hz": sm.f_hz.tolist(), "labels": list(sm.labels), "nodes": node.tolist()}

@@ -1,0 +1,231 @@
+"""Modes measured in a modal test, as calibration targets: frequencies and unscaled shapes at
+the test's sensors.
+
+A test lab delivers a UFF file (nodes in dataset 15 or 2411, units in 164, one dataset 55 per
+identified mode) with translations at 30–60 accelerometer positions; its modes carry no modal
+mass (0 or absent) and their shapes are unscaled. As targets they need only frequencies and
+shapes, so that is accepted here (and still refused where file modes feed a vehicle, in
+:mod:`carbody.inputs.modal_file`). The project's own NPZ modal files are read too: their
+stations become sensors on the floor's centre line measuring the vertical translation.
+
+The sensors are put in the shell's frame: x from the carbody's end in [0, L] (the file's
+``centre_m`` along its ``axis`` at L/2), y lateral, z up from the floor mid-plane (the file's
+``floor_m`` along its ``vertical`` axis at z = 0). A translation the file gives as exactly zero
+in every mode at a node is taken as not measured there (a uniaxial accelerometer).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from carbody.inputs.modal_file import AXES, read_uff
+
+
+@dataclass(frozen=True)
+class MeasuredModes:
+    """Measured modes at the test's sensors.
+
+    Attributes
+    ----------
+    path : Path
+        The file read.
+    f_hz : ndarray, shape (n_modes,)
+        Measured natural frequencies [Hz].
+    names : tuple of str
+        Each mode's name in the file (UFF: the dataset's first id line; NPZ: its label).
+    numbers : tuple of int
+        Each mode's number in the file (UFF dataset 55 ``mode_n``; NPZ: 1, 2, … in order).
+    node_ids : ndarray of int, shape (n_sensors,)
+        The file's node number of each sensor.
+    sensors : ndarray, shape (n_sensors, 3)
+        Sensor positions in the shell's frame [m] (module docstring).
+    measured : ndarray of bool, shape (n_sensors, 3)
+        Which translations (x, y, z) each sensor measured.
+    shapes : ndarray, shape (n_modes, n_sensors, 3)
+        Translations in the shell's frame (unscaled; zero where not measured).
+    """
+
+    path: Path
+    f_hz: np.ndarray
+    names: tuple
+    numbers: tuple
+    node_ids: np.ndarray
+    sensors: np.ndarray
+    measured: np.ndarray
+    shapes: np.ndarray
+
+    @property
+    def n_modes(self) -> int:
+        return int(self.f_hz.size)
+
+    def vectors(self) -> np.ndarray:
+        """The measured translations as columns (n measured DOFs, n_modes), sensor-major."""
+        return self.shapes[:, self.measured].T
+
+    def select(self, idx) -> MeasuredModes:
+        idx = list(idx)
+        return MeasuredModes(
+            self.path,
+            self.f_hz[idx],
+            tuple(self.names[k] for k in idx),
+            tuple(self.numbers[k] for k in idx),
+            self.node_ids,
+            self.sensors,
+            self.measured,
+            self.shapes[idx],
+        )
+
+
+def _fail(path, what):
+    return ValueError(f"{path}: {what}")
+
+
+def read_measured_modes(
+    path,
+    *,
+    length,
+    axis="x",
+    vertical="z",
+    centre_m=None,
+    floor_m=0.0,
+    length_unit=None,
+    modes=None,
+    labels=None,
+) -> MeasuredModes:
+    """The measured modes of a UFF or NPZ file in the shell's frame.
+
+    Parameters
+    ----------
+    path : path
+        ``.uff``/``.unv`` (a modal test) or ``.npz`` (the project's modal-data file).
+    length : float
+        Carbody length [m].
+    axis, vertical : {'x', 'y', 'z'}
+        The UFF file's axis along the carbody and its vertical axis.
+    centre_m : float, optional
+        The carbody centre's coordinate along ``axis`` [m] (default: the middle of the sensors).
+    floor_m : float
+        The floor mid-plane's coordinate along ``vertical`` [m].
+    length_unit : str, optional
+        Unit of a UFF file without a units dataset (164).
+    modes, labels : list, optional
+        Only the modes of these file numbers, or of these names (not both).
+
+    Returns
+    -------
+    MeasuredModes
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: no such modal-test file")
+    if axis == vertical:
+        raise _fail(path, f"axis and vertical are both {axis!r}")
+    if path.suffix.lower() == ".npz":
+        out = _npz_test(path, length, (axis, vertical, centre_m, floor_m, length_unit))
+    else:
+        out = _uff_test(path, length, axis, vertical, centre_m, floor_m, length_unit)
+    return _chosen(out, modes, labels)
+
+
+def _uff_test(path, length, axis, vertical, centre_m, floor_m, length_unit) -> MeasuredModes:
+    data = read_uff(path, length_unit, require_mass=False)
+    a, v = AXES[axis], AXES[vertical]
+    lat = 3 - a - v
+    s = data["nodes"][:, a]
+    centre = 0.5 * (s.min() + s.max()) if centre_m is None else float(centre_m)
+    sensors = np.column_stack([s - centre + length / 2, data["nodes"][:, lat], data["nodes"][:, v] - floor_m])
+    shapes = data["shapes"][:, :, [a, lat, v]]
+    measured = np.any(shapes != 0.0, axis=0)
+    if not measured.any():
+        raise _fail(path, "every translation of every mode is zero: nothing was measured")
+    return MeasuredModes(
+        path,
+        data["f_hz"],
+        tuple(data["names"]),
+        tuple(data["numbers"]),
+        data["node_ids"],
+        sensors,
+        measured,
+        shapes,
+    )
+
+
+def _npz_test(path, length, frame) -> MeasuredModes:
+    from carbody.reduction import load_modal_basis
+
+    axis, vertical, centre_m, floor_m, length_unit = frame
+    given = [
+        k
+        for k, v, default in (
+            ("axis", axis, "x"),
+            ("vertical", vertical, "z"),
+            ("centre_m", centre_m, None),
+            ("floor_m", floor_m, 0.0),
+            ("length_unit", length_unit, None),
+        )
+        if v != default
+    ]
+    if given:
+        raise _fail(
+            path,
+            f"{', '.join(given)} describe a UFF file's frame; a carbody modal-data file (NPZ) has its own",
+        )
+    b = load_modal_basis(path).elastic()
+    if b.n_modes == 0:
+        raise _fail(path, "no elastic mode")
+    n = b.xi.size
+    sensors = np.column_stack([b.xi + length / 2, np.zeros(n), np.zeros(n)])
+    shapes = np.zeros((b.n_modes, n, 3))
+    shapes[:, :, 2] = b.shapes.T
+    measured = np.zeros((n, 3), dtype=bool)
+    measured[:, 2] = True
+    return MeasuredModes(
+        path,
+        np.asarray(b.f_hz, dtype=float),
+        tuple(b.labels),
+        tuple(range(1, b.n_modes + 1)),
+        np.arange(1, n + 1),
+        sensors,
+        measured,
+        shapes,
+    )
+
+
+def _chosen(m: MeasuredModes, modes, labels) -> MeasuredModes:
+    if modes is not None and labels is not None:
+        raise _fail(m.path, "give modes (numbers) or labels, not both")
+    if modes is not None:
+        unknown = [n for n in modes if n not in m.numbers]
+        if unknown:
+            raise _fail(m.path, f"modes {unknown} are not in the file; it has modes {list(m.numbers)}")
+        return m.select([m.numbers.index(n) for n in modes])
+    if labels is not None:
+        unknown = [n for n in labels if n not in m.names]
+        if unknown:
+            raise _fail(m.path, f"labels {unknown} are not in the file; it has {list(m.names)}")
+        return m.select([m.names.index(n) for n in labels])
+    return m
+
+
+def matched_nodes(sensors, nodes, tolerance: float, path, node_ids) -> tuple[np.ndarray, np.ndarray]:
+    """The model node nearest each sensor and its distance [m]; a sensor farther than
+    ``tolerance`` [m] from every node (off the model's surface) is refused, naming it."""
+    from scipy.spatial import cKDTree
+
+    dist, idx = cKDTree(nodes).query(sensors)
+    off = np.flatnonzero(dist > tolerance)
+    if off.size:
+        worst = off[np.argsort(-dist[off])][:5]
+        raise _fail(
+            path,
+            f"{off.size} sensor(s) lie farther than sensor_tolerance_m = {tolerance:g} m from the model's surface: "
+            + ", ".join(
+                f"node {int(node_ids[i])} at ({', '.join(f'{c:.3f}' for c in sensors[i])}) m, {dist[i]:.3f} m off"
+                for i in worst
+            )
+            + " (shell frame: x from the carbody end, z up from the floor; check axis, centre_m, floor_m)",
+        )
+    return idx, dist
