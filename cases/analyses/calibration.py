@@ -52,6 +52,11 @@ ZOOM_POINTS = 41
 #: relative residuals by less than 1e-5: no target can be met to better than that by them).
 UNPINNED = 1e-6
 UNPINNED_ABS = 1e-3
+#: The Ritz search (modal-test targets): trust region [log parameter], the step that ends
+#: it [log parameter] and the most shell solves per local fit.
+RITZ_TRUST = 0.2
+RITZ_XTOL = 1e-7
+RITZ_OUTER = 12
 #: Costs (½ Σ r²) closer than this count as equal: the targets are met (residuals ~1e-8).
 EQUAL_COST = 1e-14
 
@@ -163,6 +168,10 @@ class CalibrationResult:
         Local least-squares fits run.
     global_stage : dict or None
         ``samples`` and ``best_cost`` of the global stage, None where it did not run.
+    ritz : list of dict or None
+        A fit on Ritz models of the shell (modal-test targets): per shell solve, the step it
+        led to [log parameter] and the Ritz model's cost there; None where every evaluation
+        was exact.
     """
 
     parameters: dict
@@ -177,6 +186,7 @@ class CalibrationResult:
     at_bound: list = field(default_factory=list)
     local_fits: int = 1
     global_stage: dict | None = None
+    ritz: list | None = None
 
     def to_json(self) -> dict:
         """The fit's part of ``calibration.json`` (everything but the vehicle's data)."""
@@ -248,6 +258,7 @@ class Calibration:
         self.lo = np.log([p.min for p in self.spec.parameter])
         self.hi = np.log([p.max for p in self.spec.parameter])
         self.evaluations = 0
+        self.ritz_log = None
         # FE modes of this calibration, in memory: a change of EI alone rescales a kept solution
         self.modes_cache = MemoryCache()
 
@@ -328,15 +339,23 @@ class Calibration:
             for i, c in enumerate(self.achieved(self.start)):
                 if i in self.mode_targets:
                     self.mode_targets[i].start(c)
-        best = self._local(x_file)
+        ritz = self._ritz_applies()
+        local = self._ritz_local if ritz else self._local
+        self.ritz_log = [] if ritz else None
+        best = local(x_file)
         fits, global_stage = 1, None
         meta = self.spec.calibration
         n_samples = 10 * self.start.size if meta.global_samples is None else meta.global_samples
         if not self._met(best) and meta.starts > 1 and n_samples > 0:
+            if ritz:  # the samples ranked on the Ritz model about the file's values
+                self._expand_about(x_file)
             samples, costs = self._global(n_samples, meta.seed, progress)
             global_stage = {"samples": int(n_samples), "best_cost": float(np.min(costs))}
+            if ritz:
+                global_stage["ranked_on"] = "the Ritz model about the file's values"
+                self._exact()
             for i in np.argsort(costs, kind="stable")[: meta.starts - 1]:
-                r = self._local(samples[i])
+                r = local(samples[i])
                 fits += 1
                 # another start replaces the fit only when it is clearly better: where several
                 # parameter sets meet the targets, the one reached from the file's values is kept
@@ -345,6 +364,60 @@ class Calibration:
                 if self._met(best):
                     break
         return self._result(best, time.perf_counter() - t0, fits, global_stage)
+
+    # --- the fit on Ritz models of the shell (modal-test targets) ------------------------------
+
+    def _ritz_applies(self) -> bool:
+        """Whether the fit may run on Ritz models of the shell: every target is a modal test's
+        and no parameter changes the shell's mesh (only walls, moduli and mass move)."""
+        if not self.mode_targets or len(self.mode_targets) < len(self.spec.target):
+            return False
+        base = self.data_at(self.start)
+        for j in range(self.start.size):
+            moved = self.start.copy()
+            moved[j] *= 1.01
+            try:
+                if not all(mt.same_mesh(base, self.data_at(moved)) for mt in self.mode_targets.values()):
+                    return False
+            except (ValueError, InputError):
+                return False
+        return True
+
+    def _expand_about(self, x) -> None:
+        for mt in self.mode_targets.values():
+            mt.expand_about(self.data_at(np.exp(x)))
+
+    def _exact(self) -> None:
+        for mt in self.mode_targets.values():
+            mt.exact()
+
+    def _ritz_local(self, x0):
+        """A local fit on Ritz models: solve the shell at x, fit on the Ritz model about it
+        within a trust region of ±RITZ_TRUST in log parameters, move there, repeat until the
+        step is below RITZ_XTOL (at most RITZ_OUTER solves); the result's residuals are the
+        exact ones (a shell solve at the end point)."""
+        from scipy.optimize import OptimizeResult, least_squares
+
+        x = np.clip(x0, self.lo, self.hi)
+        converged = False
+        for k in range(RITZ_OUTER):
+            self._expand_about(x)
+            lo, hi = np.maximum(self.lo, x - RITZ_TRUST), np.minimum(self.hi, x + RITZ_TRUST)
+            r = least_squares(
+                self.residuals, x, bounds=(lo, hi), diff_step=1e-7, xtol=1e-12, ftol=1e-12, gtol=1e-12
+            )
+            step = float(np.max(np.abs(r.x - x)))
+            x = r.x
+            self.ritz_log.append({"solve": k + 1, "step_log": step, "ritz_cost": float(r.cost)})
+            if step <= RITZ_XTOL:
+                converged = True
+                break
+        self._exact()
+        fun = self.residuals(x)
+        active = np.where(x <= self.lo + 1e-10, -1, np.where(x >= self.hi - 1e-10, 1, 0))
+        return OptimizeResult(
+            x=x, fun=fun, cost=0.5 * float(fun @ fun), jac=r.jac, active_mask=active, converged=converged
+        )
 
     def _local(self, x0):
         from scipy.optimize import least_squares
@@ -474,6 +547,7 @@ class Calibration:
             at_bound=at_bound,
             local_fits=fits,
             global_stage=global_stage,
+            ritz=self.ritz_log,
         )
 
     def _modes_row(self, i: int, before, after) -> dict:

@@ -16,13 +16,14 @@ that the fit cannot lower its cost by un-pairing a mode.
 
 from __future__ import annotations
 
+import time
 from collections import OrderedDict
 from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
-from carbody.build.carbody_models import surface_modes
+from carbody.build.carbody_models import SurfaceModes, check_shell_mesh, shell_carbody, surface_modes
 from carbody.build.description import carbody_description
 from carbody.inputs.modal_test import matched_nodes, read_measured_modes
 from carbody.reduction.identify import mac
@@ -31,6 +32,8 @@ from carbody.reduction.identify import mac
 #: local and antisymmetric modes between the measured ones, and for modes that cross.
 MODEL_MODES_PER_MEASURED = 2
 MIN_MODEL_MODES = 12
+#: Modes solved beyond the model's for the Ritz basis (it then also holds the next modes up).
+RITZ_EXTRA_MODES = 8
 #: Solutions kept in memory: the finite-difference steps of EI reuse the last one.
 KEPT_SOLUTIONS = 4
 
@@ -175,6 +178,8 @@ class ModesTarget:
         self.pairings = []  # the pairing of every evaluation, for the report of changes
         self._kept = OrderedDict()
         self._vectors = self.measured.vectors()
+        self._parts = None
+        self.ritz = None
 
     # --- the model at a parameter set ------------------------------------------------------------
 
@@ -197,9 +202,58 @@ class ModesTarget:
             self._kept.popitem(last=False)
         return sm
 
+    # --- the Ritz model: many evaluations per shell solve ----------------------------------------
+
+    def _shell(self, data: dict):
+        return shell_carbody(carbody_description(_validated(data, self.vehicle_path)), self.vehicle_path)
+
+    def same_mesh(self, data_a: dict, data_b: dict) -> bool:
+        """Whether two parameter sets give the same shell mesh (only walls and mass differ)."""
+        from carbody.fem.shell.parts import geometry_key
+
+        return geometry_key(self._shell(data_a)) == geometry_key(self._shell(data_b))
+
+    def expand_about(self, data: dict) -> None:
+        """Solve the whole shell at ``data`` and evaluate the next parameter sets on the Ritz
+        model about it (:class:`carbody.reduction.ritz.RitzModel`): the shell's per-group parts
+        are assembled once per fit, the modes solved once per call."""
+        from carbody.fem.shell import assemble_shell
+        from carbody.fem.shell.parts import shell_parts
+        from carbody.reduction.ritz import RitzModel
+        from carbody.reduction.shell_modes import solve_shell
+
+        t0 = time.perf_counter()
+        shell = self._shell(data)
+        if self._parts is None:
+            check_shell_mesh(shell, self.mesh_size, False, f"{self.vehicle_path}: carbody.modes: ")
+            self._parts = shell_parts(assemble_shell(shell, self.mesh_size))
+        K, M = self._parts.matrices(shell)
+        fe = replace(self._parts.model, stiffness=K, mass=M)
+        sm = solve_shell(fe, self.n_model + RITZ_EXTRA_MODES)
+        node, _ = matched_nodes(
+            self.measured.sensors, fe.nodes, self.tolerance_m, self.path, self.measured.node_ids
+        )
+        rows = (6 * node[:, None] + np.arange(3)[None, :]).ravel()
+        self.ritz = RitzModel(self._parts, sm.solution.vectors, rows)
+        self._ritz_nodes = fe.nodes[node]
+        self.solves += 1
+        self.solve_seconds += time.perf_counter() - t0
+
+    def exact(self) -> None:
+        """Evaluate with shell solves again (no Ritz model)."""
+        self.ritz = None
+
+    def _ritz_modes(self, data: dict) -> SurfaceModes:
+        rm = self.ritz.modes(self._shell(data), self.n_model)
+        n = rm.f_hz.size
+        labels = tuple(f"Ritz mode {k + 1}" for k in range(n))
+        tr = rm.vectors.reshape(self._ritz_nodes.shape[0], 3, n)
+        return SurfaceModes(self._ritz_nodes, rm.f_hz, tr, labels, 0, self.mesh_size, 0.0)
+
     def compare(self, data: dict) -> ModeComparison:
-        """The measured modes against the model's at the vehicle data ``data``."""
-        sm = self.model_modes(data)
+        """The measured modes against the model's at the vehicle data ``data`` (on the Ritz
+        model where one is set, :meth:`expand_about`)."""
+        sm = self.model_modes(data) if self.ritz is None else self._ritz_modes(data)
         node, dist = matched_nodes(
             self.measured.sensors, sm.nodes, self.tolerance_m, self.path, self.measured.node_ids
         )
@@ -293,9 +347,7 @@ def sensor_grid(carbody, n_along: int = 8) -> np.ndarray:
     """A test lab's usual accelerometer layout on a carbody (a :class:`CarbodyDescription`) in
     the shell's frame [m]: at ``n_along`` cross-sections, both floor edges, both side walls
     near their top (above the windows) and the roof's centre line (5 sensors each)."""
-    from carbody.build.carbody_models import section_of
-
-    sec, s = section_of(carbody)
+    s = carbody.section
     L, half = carbody.length_m, 0.5 * s.width_m
     x = (np.arange(n_along) + 0.5) * L / n_along
     top = s.side_height_m if s.shape == "car" else s.height_m
