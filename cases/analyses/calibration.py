@@ -639,8 +639,14 @@ def write_outputs(cal: Calibration, result: CalibrationResult, out: Path) -> lis
             {"calibration": str(cal.path), "vehicle": str(cal.vehicle_path), **result.to_json()},
         ),
         write_text(out / "vehicle.toml", edited_text(cal.vehicle_path, changes, header)),
-        write_text(out / "calibration.md", report(cal, result)),
     ]
+    updated = None
+    if cal.mode_targets:  # a model updated from a modal test: what it changes downstream
+        from carbody.analyses import updated_model
+
+        updated = updated_model.compare(cal.vehicle_path, out / "vehicle.toml")
+        files.append(write_json(out / "updated_model.json", updated))
+    files.append(write_text(out / "calibration.md", report(cal, result, updated)))
     files.append(atomic_write(out / "calibration.png", lambda p: plots.calibration(result, p, cal.name)))
     for t in result.targets:
         if t["kind"] == "modes":
@@ -666,8 +672,10 @@ def verdict(cal: Calibration, result: CalibrationResult) -> str:
     )
 
 
-def report(cal: Calibration, result: CalibrationResult) -> str:
-    """The calibration in Markdown: parameters, targets before and after, what is not pinned."""
+def report(cal: Calibration, result: CalibrationResult, updated: dict | None = None) -> str:
+    """The calibration in Markdown: parameters, targets before and after, what is not pinned;
+    with ``updated`` (:func:`carbody.analyses.updated_model.compare`) the updated model's
+    modes, mount design and ride against the start."""
     g = result.global_stage
     search = f"{result.local_fits} local fit(s)" + (
         "" if g is None else f" after a global stage of {g['samples']} Latin-hypercube samples"
@@ -739,6 +747,10 @@ def report(cal: Calibration, result: CalibrationResult) -> str:
     for t in result.targets:
         if t["kind"] == "modes":
             lines += modes_report(t)
+    if updated is not None:
+        from carbody.analyses import updated_model
+
+        lines += updated_model.report(updated)
     lines.append("")
     return "\n".join(lines)
 

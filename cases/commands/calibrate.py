@@ -63,5 +63,6 @@ def run(args) -> int:
     print(f"{cal.name}: {verdict(cal, result)}")
     for line in _lines(cal, result):
         print(line)
-    print(f"wrote {args.out}/calibration.json, calibration.md, calibration.png, vehicle.toml")
+    extra = ", mac_before.png, mac_after.png, updated_model.json" if cal.mode_targets else ""
+    print(f"wrote {args.out}/calibration.json, calibration.md, calibration.png, vehicle.toml{extra}")
     return 0 if result.met else 1
