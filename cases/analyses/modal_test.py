@@ -180,6 +180,15 @@ class ModesTarget:
         self._vectors = self.measured.vectors()
         self._parts = None
         self.ritz = None
+        # the mesh at the start: sensors off the model's surface are refused before any solve
+        from carbody.fem.shell import assemble_shell
+
+        shell = shell_carbody(carbody_description(vehicle_spec), vehicle_path)
+        check_shell_mesh(shell, self.mesh_size, False, f"{vehicle_path}: carbody.modes: ")
+        self._model = assemble_shell(shell, self.mesh_size)
+        matched_nodes(
+            self.measured.sensors, self._model.nodes, self.tolerance_m, self.path, self.measured.node_ids
+        )
 
     # --- the model at a parameter set ------------------------------------------------------------
 
@@ -217,7 +226,6 @@ class ModesTarget:
         """Solve the whole shell at ``data`` and evaluate the next parameter sets on the Ritz
         model about it (:class:`carbody.reduction.ritz.RitzModel`): the shell's per-group parts
         are assembled once per fit, the modes solved once per call."""
-        from carbody.fem.shell import assemble_shell
         from carbody.fem.shell.parts import shell_parts
         from carbody.reduction.ritz import RitzModel
         from carbody.reduction.shell_modes import solve_shell
@@ -225,8 +233,7 @@ class ModesTarget:
         t0 = time.perf_counter()
         shell = self._shell(data)
         if self._parts is None:
-            check_shell_mesh(shell, self.mesh_size, False, f"{self.vehicle_path}: carbody.modes: ")
-            self._parts = shell_parts(assemble_shell(shell, self.mesh_size))
+            self._parts = shell_parts(self._model)
         K, M = self._parts.matrices(shell)
         fe = replace(self._parts.model, stiffness=K, mass=M)
         sm = solve_shell(fe, self.n_model + RITZ_EXTRA_MODES)
@@ -366,14 +373,15 @@ def write_virtual_test(
     noise: float = 0.0,
     seed: int = 1,
     unit_m: float = 1.0,
+    floor_m: float = 0.0,
 ) -> dict:
     """Write what a modal test of the shell ``carbody`` would deliver: a UFF file with its
     lowest ``n_modes`` elastic modes at the model nodes nearest ``sensors`` (shell frame [m]),
     three translations each, shapes unscaled (each mode by a random factor) and without modal
     mass; ``noise`` adds to every value a normal error of that share of the mode's RMS value.
 
-    Lengths are written in the file's own frame: centre of the carbody at 0 along x, floor at
-    0 along z, in units of ``unit_m`` metres (dataset 164 says which). Returns the modes'
+    Lengths are written in the file's own frame: centre of the carbody at 0 along x, the floor
+    at ``floor_m`` [m] along z, in units of ``unit_m`` metres (dataset 164 says which). Returns the modes'
     frequencies [Hz] and labels (the model's) and the sensors' model nodes.
     """
     from carbody.reduction.io import write_uff_modes
@@ -388,7 +396,7 @@ def write_virtual_test(
     if noise:
         rms = np.sqrt(np.mean(shapes**2, axis=(1, 2)))
         shapes = shapes + noise * rms[:, None, None] * rng.standard_normal(shapes.shape)
-    xyz = sm.nodes[node] - np.array([carbody.length_m / 2, 0.0, 0.0])
+    xyz = sm.nodes[node] - np.array([carbody.length_m / 2, 0.0, -floor_m])
     write_uff_modes(
         path,
         xyz / unit_m,

@@ -64,12 +64,13 @@ def _num(x):
     return None if x is None else float(x)
 
 
-def compare(start_path, updated_path) -> dict:
-    """``updated_model.json``: :func:`downstream` of the starting and the updated vehicle."""
+def compare(start_path, updated_path, updated_name="vehicle.toml") -> dict:
+    """``updated_model.json``: :func:`downstream` of the starting and the updated vehicle
+    (``updated_name``: what the updated file is called where the user finds it)."""
     return {
         "format_version": FORMAT_VERSION,
         "start": {"vehicle": str(start_path), **downstream(start_path)},
-        "updated": {"vehicle": str(updated_path), **downstream(updated_path)},
+        "updated": {"vehicle": updated_name, **downstream(updated_path)},
         "ride_settings": {"track": RIDE_TRACK, "duration_s": RIDE_SECONDS, "seed": RIDE_SEED},
     }
 

@@ -1,0 +1,233 @@
+"""Model updating from a modal test: a virtual test of the project's own shell with known
+changes is recovered; noise and a mode the model cannot match are handled; the shell's
+per-group parts and its Ritz model are exact where they must be; bad test files are refused."""
+
+import copy
+import json
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from carbody.analyses.calibration import Calibration, _set, split_path
+from carbody.analyses.modal_test import ModeComparison, pair_modes, sensor_grid, write_virtual_test
+from carbody.build.carbody_models import shell_carbody
+from carbody.build.description import carbody_description
+from carbody.build.vehicle_file import read_vehicle_file
+from carbody.cli import main
+from carbody.fem.shell import assemble_shell
+from carbody.fem.shell.parts import shell_parts
+from carbody.inputs.errors import InputError
+from carbody.inputs.modal_file import read_uff
+from carbody.inputs.schema import VehicleFile, validate, vehicle_rules
+from carbody.reduction.io import write_uff_modes
+from carbody.reduction.ritz import RitzModel
+from carbody.reduction.shell_modes import solve_shell
+
+MESH = 0.625  # coarse: every fit here solves the whole shell a few times
+#: The "test article": the shipped shell with its roof, floor and side walls somewhat different.
+TRUE = {
+    "carbody.section.floor.thickness_m": 0.15,
+    "carbody.section.roof.thickness_m": 0.11,
+    "carbody.section.wall_thickness_m": 0.106,
+    "carbody.bending_stiffness_n_m2": 2.8525e9 * 1.02,
+}
+BOUNDS = {k: (0.3 * v, 3.0 * v) for k, v in TRUE.items()}
+
+
+def _vehicle_text() -> str:
+    text = (resources.files("carbody") / "vehicles" / "shell_with_openings.toml").read_text()
+    return "\n".join(
+        f"mesh_size_m = {MESH}" if line.startswith("mesh_size_m") else line for line in text.splitlines()
+    )
+
+
+def _description(path, changes):
+    p, spec = read_vehicle_file(path)
+    data = spec.model_dump(exclude_none=True)
+    for k, v in changes.items():
+        _set(data, split_path(k), v)
+    return carbody_description(validate(VehicleFile, data, p, vehicle_rules))
+
+
+def _calibration(folder: Path, test_file: str, extra: str = "") -> Path:
+    lines = ["[calibration]", 'vehicle = "vehicle.toml"', "tolerance = 1e-3", ""]
+    for k, (lo, hi) in BOUNDS.items():
+        lines += ["[[parameter]]", f'path = "{k}"', f"min = {lo!r}", f"max = {hi!r}", ""]
+    lines += ["[[target]]", 'kind = "modes"', f'path = "{test_file}"', "floor_m = 1.2", extra]
+    path = folder / "cal.toml"
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+@pytest.fixture(scope="module")
+def lab(tmp_path_factory):
+    """A folder with the coarse vehicle and two virtual tests of the changed carbody (mm, the
+    floor 1.2 m above the file's origin): exact, and with 1 % noise plus a mode no model has."""
+    folder = tmp_path_factory.mktemp("modal_test")
+    (folder / "vehicle.toml").write_text(_vehicle_text())
+    cb = _description(folder / "vehicle.toml", TRUE)
+    sensors = sensor_grid(cb)
+    exact = write_virtual_test(folder / "exact.uff", cb, MESH, sensors, 6, unit_m=1e-3, floor_m=1.2)
+    write_virtual_test(
+        folder / "noisy.uff", cb, MESH, sensors, 6, noise=0.01, seed=3, unit_m=1e-3, floor_m=1.2
+    )
+    data = read_uff(folder / "noisy.uff", require_mass=False)
+    rng = np.random.default_rng(7)
+    shapes = np.concatenate([data["shapes"], rng.standard_normal((1, *data["shapes"].shape[1:]))])
+    write_uff_modes(
+        folder / "noisy.uff",
+        data["nodes"],
+        np.r_[data["f_hz"], 9.5],
+        shapes,
+        names=[*data["names"], "rattling cable duct"],
+    )
+    return folder, exact
+
+
+def test_virtual_test_is_recovered(lab):
+    """Consistent data from a start several percent off in every mode: every frequency to
+    1e-4, the four changed parameters to 1e-3, the MACs to 1, through the command."""
+    folder, exact = lab
+    cal = _calibration(folder, "exact.uff")
+    assert main(["calibrate", str(cal), "--out", str(folder / "out_exact"), "--quiet"]) == 0
+    d = json.loads((folder / "out_exact" / "calibration.json").read_text())
+    for path, true in TRUE.items():
+        assert d["parameters"][path]["fitted"] == pytest.approx(true, rel=1e-3)
+    (target,) = d["targets"]
+    assert target["met"] and target["not_matched"] == []
+    starts = [abs(m["before"]["frequency_error_rel"]) for m in target["modes"]]
+    assert min(starts) > 0.015  # the start is off in every mode
+    for m, f_true, label in zip(target["modes"], exact["f_hz"], exact["labels"], strict=True):
+        assert m["f_hz"] == pytest.approx(f_true, rel=1e-5)  # the file's 6 digits
+        assert abs(m["after"]["frequency_error_rel"]) < 1e-4
+        assert m["after"]["mac"] > 0.9999
+        assert m["paired_label"] == label
+        assert m["after"]["f_hz"] == pytest.approx(m["paired_f_hz"])
+    assert d["ritz"][-1]["step_log"] <= 1e-7
+    assert target["shell_solves"] <= 10
+    for name in ("mac_before.png", "mac_after.png", "updated_model.json", "vehicle.toml"):
+        assert (folder / "out_exact" / name).is_file()
+    updated = json.loads((folder / "out_exact" / "updated_model.json").read_text())
+    f0 = updated["start"]["carbody_modes_hz"]["VERT-BEND-1"]
+    f1 = updated["updated"]["carbody_modes_hz"]["VERT-BEND-1"]
+    assert f1 / f0 - 1 > 0.01  # the stiffer test article: the vehicle's bending mode moved up
+    assert updated["updated"]["mount_design"]["kelvin_voigt"]["k_per_mount_n_per_m"] != pytest.approx(
+        updated["start"]["mount_design"]["kelvin_voigt"]["k_per_mount_n_per_m"], rel=1e-3
+    )
+
+
+def test_noisy_test_with_a_mode_the_model_cannot_match(lab):
+    """1 % noise on the shapes: frequencies within 0.1 %, MACs above 0.99; the extra mode (a
+    random shape) is reported as not matched and left out of the fit."""
+    folder, exact = lab
+    cal = Calibration(_calibration(folder, "noisy.uff"))
+    result = cal.fit()
+    (target,) = result.targets
+    assert result.met
+    assert target["not_matched"] == ["rattling cable duct"]
+    extra = target["modes"][-1]
+    assert not extra["in_fit"] and not extra["after"]["paired"] and extra["after"]["mac"] < 0.6
+    for m in target["modes"][:-1]:
+        assert m["in_fit"]
+        assert abs(m["after"]["frequency_error_rel"]) < 1e-3
+        assert m["after"]["mac"] > 0.99
+    for path, true in TRUE.items():
+        assert result.parameters[path]["fitted"] == pytest.approx(true, rel=2e-2)
+
+
+def test_shell_parts_rebuild_the_assembly(tmp_path):
+    """K and M from the per-group parts equal a new assembly for other thicknesses, bending
+    factors, EI and mass (to rounding); another geometry is refused."""
+    (tmp_path / "v.toml").write_text(_vehicle_text())
+    base = shell_carbody(_description(tmp_path / "v.toml", {}))
+    parts = shell_parts(assemble_shell(base, 1.25))
+    changed = {
+        **TRUE,
+        "carbody.section.roof.bending_factor": 5.0,
+        "carbody.mass_kg": 25000.0,
+    }
+    other = shell_carbody(_description(tmp_path / "v.toml", changed))
+    fe = assemble_shell(other, 1.25)
+    K, M = parts.matrices(other)
+    assert abs(K - fe.stiffness).max() <= 1e-12 * abs(fe.stiffness).max()
+    assert abs(M - fe.mass).max() <= 1e-12 * abs(fe.mass).max()
+    assert abs(K - parts.model.stiffness).max() > 1e-3 * abs(fe.stiffness).max()  # it did change
+    wider = shell_carbody(_description(tmp_path / "v.toml", {"carbody.section.width_m": 3.3}))
+    with pytest.raises(ValueError, match="geometry differs"):
+        parts.matrices(wider)
+
+
+def test_ritz_model_is_exact_at_its_base_and_close_nearby(tmp_path):
+    (tmp_path / "v.toml").write_text(_vehicle_text())
+    base = shell_carbody(_description(tmp_path / "v.toml", {}))
+    fe = assemble_shell(base, 1.25)
+    parts = shell_parts(fe)
+    sm = solve_shell(fe, 12)
+    rows = np.arange(fe.stiffness.shape[0])
+    ritz = RitzModel(parts, sm.solution.vectors, rows)
+    at_base = ritz.modes(base, 8)
+    np.testing.assert_allclose(at_base.f_hz, sm.solution.elastic_f_hz[:8], rtol=1e-9)
+    other = shell_carbody(_description(tmp_path / "v.toml", TRUE))
+    exact = solve_shell(assemble_shell(other, 1.25), 8).solution.elastic_f_hz[:8]
+    start_error = np.max(np.abs(sm.solution.elastic_f_hz[:8] / exact - 1))
+    ritz_error = np.max(np.abs(ritz.modes(other, 8).f_hz / exact - 1))
+    assert ritz_error < 0.25 * start_error
+
+
+def test_pairs_follow_the_mac_not_the_order():
+    mac = np.array([[0.05, 0.97, 0.1], [0.92, 0.02, 0.3], [0.1, 0.2, 0.4]])
+    assert pair_modes(mac, 0.6).tolist() == [1, 0, -1]
+    c = ModeComparison(
+        mac,
+        pair_modes(mac, 0.6),
+        np.array([8.0, 7.9, 12.0]),
+        ("A", "B", "C"),
+        np.array([7.8, 8.1, 11.0]),
+        np.zeros(3),
+    )
+    err = c.frequency_error()
+    assert (
+        err[0] == pytest.approx(7.9 / 7.8 - 1) and err[1] == pytest.approx(8.0 / 8.1 - 1) and np.isnan(err[2])
+    )
+    assert c.entry(2)["paired"] is False and c.entry(2)["best_label"] == "C"
+
+
+@pytest.mark.parametrize(
+    "extra, message",
+    [
+        ("floor_m = 2.4", r"farther than sensor_tolerance_m"),
+        ("modes = [1, 9]", r"modes \[9\] are not in the file"),
+        ('labels = ["test mode 1"]\nmodes = [1]', r"not both"),
+        ("mac_weight = 0\nfrequency_weight = 0", r"frequency_weight or mac_weight"),
+        ("band_hz = [1.0, 2.0]", r"band_hz is not used by kind = 'modes'"),
+        ("mac_treshold = 0.7", r"mac_threshold"),
+    ],
+)
+def test_bad_modes_targets_are_refused(lab, extra, message):
+    folder, _ = lab
+    text = _calibration(folder, "exact.uff").read_text().replace("floor_m = 1.2", "")
+    bad = folder / "bad.toml"
+    bad.write_text(text + ("floor_m = 1.2\n" if "floor_m" not in extra else "") + extra + "\n")
+    with pytest.raises(InputError, match=message):
+        Calibration(bad)
+
+
+def test_a_beam_vehicle_or_a_frame_for_npz_is_refused(lab, tmp_path):
+    folder, _ = lab
+    beam = _vehicle_text().replace('source = "shell"', 'source = "analytical"')
+    (folder / "beam.toml").write_text(beam)
+    bad = folder / "bad_beam.toml"
+    bad.write_text(_calibration(folder, "exact.uff").read_text().replace("vehicle.toml", "beam.toml"))
+    with pytest.raises(InputError, match="source = 'shell'"):
+        Calibration(bad)
+    assert (
+        main(
+            ["modes", str(folder / "vehicle.toml"), "--model", "eb", "--out", str(tmp_path / "m"), "--quiet"]
+        )
+        == 0
+    )
+    npz = copy.copy(_calibration(folder, str(tmp_path / "m" / "modes.npz")))
+    with pytest.raises(InputError, match="floor_m describe a UFF file's frame"):
+        Calibration(npz)
