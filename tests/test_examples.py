@@ -53,3 +53,11 @@ def test_vehicle_in_python_is_the_vehicle_of_the_file(tmp_path):
     # the UFF file keeps 6 significant digits
     assert r["uff"]["f1_hz"] == pytest.approx(r["shell"]["f1_hz"], rel=1e-5)
     assert r["uff"]["carbody_peak"] == pytest.approx(r["shell"]["carbody_peak"], rel=1e-4)
+
+
+def test_modal_test_updating_finds_the_test_article(tmp_path):
+    r = _load("modal_test_updating").main(tmp_path)
+    assert r["exit_code"] == 0
+    for k, v in r["true"].items():
+        assert r["fitted"][k] == pytest.approx(v, rel=1e-3)
+    assert len(r["modes"]) == 4 and all(m["after"]["mac"] > 0.999 for m in r["modes"])

@@ -231,3 +231,29 @@ def test_a_beam_vehicle_or_a_frame_for_npz_is_refused(lab, tmp_path):
     npz = copy.copy(_calibration(folder, str(tmp_path / "m" / "modes.npz")))
     with pytest.raises(InputError, match="floor_m describe a UFF file's frame"):
         Calibration(npz)
+
+
+def test_pairs_follow_modes_that_cross(lab):
+    """A test article whose thinner floor and roof put vertical below lateral bending and the
+    torsion above two local modes: the pairs follow the shapes, the report says where the
+    pairing changed, and the fit still lands on the article."""
+    folder, _ = lab
+    article = {"carbody.section.floor.thickness_m": 0.10, "carbody.section.roof.thickness_m": 0.08}
+    cb = _description(folder / "vehicle.toml", article)
+    info = write_virtual_test(folder / "crossing.uff", cb, MESH, sensor_grid(cb), 6)
+    assert info["labels"][:2] == ["VERT-BEND-1", "LAT-BEND-1"]  # the other order than the model's
+    lines = ["[calibration]", 'vehicle = "vehicle.toml"', ""]
+    for k in article:
+        lines += ["[[parameter]]", f'path = "{k}"', "min = 0.05", "max = 0.3", ""]
+    lines += ["[[target]]", 'kind = "modes"', 'path = "crossing.uff"']
+    (folder / "crossing.toml").write_text("\n".join(lines) + "\n")
+    result = Calibration(folder / "crossing.toml").fit()
+    (target,) = result.targets
+    assert result.met
+    for k, v in article.items():
+        assert result.parameters[k]["fitted"] == pytest.approx(v, rel=1e-3)
+    vert = target["modes"][0]
+    assert vert["before"]["label"] == "VERT-BEND-1" and vert["before"]["model_mode"] == 2
+    assert vert["after"]["label"] == "VERT-BEND-1" and vert["after"]["model_mode"] == 1
+    changed = {c["measured"] for c in target["pair_changes"]}
+    assert {"test mode 1", "test mode 2"} <= changed

@@ -1,0 +1,129 @@
+"""Model updating from a modal test (``kind = "modes"``): a six-mode, four-parameter update of
+``shell_with_openings`` at its own mesh (0.15625 m, the whole shell: 340k DOFs), from a
+virtual test of the same carbody with its floor, roof and side walls somewhat different.
+
+Against the obvious alternative in the same run: every evaluation a shell solve (bounded
+least squares with finite differences), at the coarse mesh (0.625 m) where it is affordable,
+beside the Ritz search at that mesh. And how the Ritz search scales with the parameters: 2, 4
+and 6 at the coarse mesh (the parameters not fitted at the test article's values).
+
+Target: the update at the vehicle's mesh in under 5 minutes on 2 cores.
+"""
+
+from __future__ import annotations
+
+import tempfile
+import time
+from importlib import resources
+from pathlib import Path
+
+TRUE = {
+    "carbody.section.floor.thickness_m": 0.15,
+    "carbody.section.roof.thickness_m": 0.11,
+    "carbody.section.wall_thickness_m": 0.106,
+    "carbody.bending_stiffness_n_m2": 2.8525e9 * 1.02,
+}
+MORE = {"carbody.section.floor.bending_factor": 12.0, "carbody.section.roof.bending_factor": 8.0}
+TARGET_S = 300.0
+
+
+def _folder(d: Path, mesh: float) -> Path:
+    from carbody.analyses.calibration import _set, split_path
+    from carbody.analyses.modal_test import sensor_grid, write_virtual_test
+    from carbody.build.description import carbody_description
+    from carbody.build.vehicle_file import read_vehicle_file
+    from carbody.inputs.schema import VehicleFile, validate, vehicle_rules
+
+    folder = d / f"mesh_{mesh:g}"
+    folder.mkdir()
+    text = (resources.files("carbody") / "vehicles" / "shell_with_openings.toml").read_text()
+    text = "\n".join(f"mesh_size_m = {mesh}" if s.startswith("mesh_size_m") else s for s in text.splitlines())
+    (folder / "vehicle.toml").write_text(text)
+    p, spec = read_vehicle_file(folder / "vehicle.toml")
+    data = spec.model_dump(exclude_none=True)
+    for k, v in TRUE.items():
+        _set(data, split_path(k), v)
+    cb = carbody_description(validate(VehicleFile, data, p, vehicle_rules))
+    write_virtual_test(folder / "test.uff", cb, mesh, sensor_grid(cb), 6, unit_m=1e-3)
+    return folder
+
+
+def _start(folder: Path, free: dict) -> str:
+    """A starting vehicle file: the shipped values of the free parameters, the test
+    article's of the others (so that every parameter set is a consistent problem)."""
+    from carbody.analyses.calibration import split_path
+    from carbody.inputs.toml_edit import edited_text
+
+    fixed = {tuple(split_path(k)): (v, "[A] the test article's") for k, v in TRUE.items() if k not in free}
+    name = f"start_{len(free)}.toml"
+    (folder / name).write_text(edited_text(folder / "vehicle.toml", fixed, ["start of the benchmark"]))
+    return name
+
+
+def _fit(folder: Path, parameters: dict, ritz: bool = True) -> dict:
+    from carbody.analyses.calibration import Calibration
+
+    lines = ["[calibration]", f'vehicle = "{_start(folder, parameters)}"', ""]
+    for k, v in parameters.items():
+        lines += ["[[parameter]]", f'path = "{k}"', f"min = {0.3 * v!r}", f"max = {3 * v!r}", ""]
+    lines += ["[[target]]", 'kind = "modes"', 'path = "test.uff"']
+    (folder / "cal.toml").write_text("\n".join(lines) + "\n")
+    t0 = time.perf_counter()
+    cal = Calibration(folder / "cal.toml")
+    if not ritz:  # the alternative: every evaluation a shell solve
+        cal._ritz_applies = lambda: False
+    r = cal.fit()
+    seconds = time.perf_counter() - t0
+    (t,) = r.targets
+    worst = max(abs(m["after"]["frequency_error_rel"]) for m in t["modes"])
+    err = max(abs(r.parameters[k]["fitted"] / TRUE[k] - 1) for k in TRUE if k in r.parameters)
+    return {
+        "seconds": seconds,
+        "met": r.met,
+        "shell_solves": t["shell_solves"],
+        "shell_solve_seconds": t["shell_solve_seconds"],
+        "evaluations": r.evaluations,
+        "largest_frequency_error": worst,
+        "largest_parameter_error": err,
+        "parameters": len(parameters),
+    }
+
+
+def run() -> dict:
+    from benchmarks._timing import machine
+
+    out = {"machine": machine()}
+    with tempfile.TemporaryDirectory() as d:
+        d = Path(d)
+        coarse = _folder(d, 0.625)
+        out["coarse_ritz"] = _fit(coarse, TRUE)
+        out["coarse_every_evaluation_solved"] = _fit(coarse, TRUE, ritz=False)
+        two = dict(list(TRUE.items())[:2])
+        out["scaling"] = [_fit(coarse, p) for p in (two, TRUE, {**TRUE, **MORE})]
+        t0 = time.perf_counter()
+        fine = _folder(d, 0.15625)
+        out["virtual_test_seconds"] = time.perf_counter() - t0
+        out["vehicle_mesh"] = _fit(fine, TRUE)
+    out["target"] = f"six modes, four parameters at the vehicle's mesh in under {TARGET_S:g} s"
+    v = out["vehicle_mesh"]
+    out["met"] = bool(v["met"] and v["seconds"] < TARGET_S)
+    return out
+
+
+def report(r: dict) -> str:
+    a, b = r["coarse_ritz"], r["coarse_every_evaluation_solved"]
+    v = r["vehicle_mesh"]
+    lines = [
+        f"modal-test update, coarse shell (0.625 m): Ritz {a['seconds']:.1f} s ({a['shell_solves']} solves, "
+        f"{a['evaluations']} evaluations) vs every evaluation solved {b['seconds']:.1f} s ({b['shell_solves']} solves): "
+        f"{b['seconds'] / a['seconds']:.1f}x; frequency errors {a['largest_frequency_error']:.1e} / {b['largest_frequency_error']:.1e}",
+        "Ritz search by parameters (coarse): "
+        + ", ".join(
+            f"{s['parameters']}: {s['seconds']:.1f} s, {s['shell_solves']} solves" for s in r["scaling"]
+        ),
+        f"vehicle mesh (0.15625 m, whole shell): {v['seconds']:.0f} s, {v['shell_solves']} solves taking "
+        f"{v['shell_solve_seconds']:.0f} s, frequency error {v['largest_frequency_error']:.1e}, parameter error "
+        f"{v['largest_parameter_error']:.1e}; target {r['target']}, met: {r['met']}"
+        + ("" if r["met"] else "  <-- MISSED"),
+    ]
+    return "\n".join(lines)
