@@ -121,7 +121,7 @@ def test_virtual_test_is_recovered(lab):
 def test_noisy_test_with_a_mode_the_model_cannot_match(lab):
     """1 % noise on the shapes: frequencies within 0.1 %, MACs above 0.99; the extra mode (a
     random shape) is reported as not matched and left out of the fit."""
-    folder, exact = lab
+    folder, _ = lab
     cal = Calibration(_calibration(folder, "noisy.uff"))
     result = cal.fit()
     (target,) = result.targets
