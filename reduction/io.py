@@ -204,7 +204,8 @@ def write_uff_modes(
 ) -> Path:
     """Write real normal modes to ``path`` as UFF through pyuff, atomically: dataset 164 (SI
     units), dataset 2411 (``nodes`` (n, 3) [m], numbered from 1, double precision) and one
-    dataset 55 per mode (``f_hz`` [Hz], translations ``shapes`` (n_modes, n, 3) [m]).
+    dataset 55 per mode (``f_hz`` [Hz], translations ``shapes`` (n_modes, n, 3) [m]); ``model``
+    goes into each dataset's second id line.
 
     ``modal_mass`` [kg] per mode, or None for modes without one (a modal test's: unscaled
     shapes, modal mass 0 in the file); ``damping_ratio`` [-] (default 0); ``names`` the

@@ -104,7 +104,8 @@ class ShellParts:
 
 
 def shell_parts(model: ShellModel) -> ShellParts:
-    """The per-group parts of an assembled whole shell (:class:`ShellParts`).
+    """The per-group parts of the assembled whole shell ``model`` (a generated
+    :class:`ShellModel`, not the half model), as :class:`ShellParts`.
 
     Each group's panels are assembled again with unit walls: twice for the stiffness (bending
     factors 1 and 2 separate the bending part exactly), once for the mass."""
