@@ -4,8 +4,10 @@ model with symmetry conditions (10 symmetric modes, all the vertical model needs
 default box (25 × 3.0 × 3.5 m); each size in a fresh process. The log–log growth of time and
 memory is fitted and plotted (``out/benchmarks/shell_scale.png``).
 
-Targets at the 0.09 m mesh (975,864 DOFs): the full model under 60 s and 5 GB, its vertical
-modes (half model) under 30 s.
+Targets at the 0.09 m mesh (975,864 DOFs): the full model under 30 s and 4 GB, its vertical
+modes (half model) under 10 s; the memory estimate made before solving
+(:func:`carbody.reduction.shell_modes.shell_memory_bytes`) within 15 % of the measured peak at
+every size.
 """
 
 from __future__ import annotations
@@ -21,16 +23,17 @@ RUN = r"""
 import json, resource, time
 from carbody.fem.shell import ShellCarbody, Wall, assemble_shell
 from carbody.fem.sections import box_section
-from carbody.reduction.shell_modes import solve_shell
+from carbody.reduction.shell_modes import shell_memory_bytes, solve_shell
 t_start = time.perf_counter()
 h, half = {h}, {half}
 cb = ShellCarbody(25.0, box_section(3.0, 3.5, 0.12), Wall(0.12, 2.04e9, 0.3, 10.0), mass=36000.0)
 t0 = time.perf_counter(); m = assemble_shell(cb, h, half=half); ta = time.perf_counter() - t0
+estimate = shell_memory_bytes(m.n_solved) / 1e9
 sm = solve_shell(m, 10 if half else 20)
 k = sm.identification.vert_bend_1
 print(json.dumps({{"mesh_size_m": h, "half": half, "dofs": m.n_solved, "assembly_s": ta, **{{k + "_s": v for k, v in sm.timings.items()}},
     "total_s": time.perf_counter() - t_start,
-    "peak_rss_gb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e6,
+    "peak_rss_gb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e6, "estimate_gb": estimate,
     "vert_bend_1_hz": float(sm.identification.f_hz[k])}}))
 """
 
@@ -100,11 +103,15 @@ def run() -> dict:
             "full_dofs": big_full["dofs"],
             "full_s": big_full["total_s"],
             "full_gb": big_full["peak_rss_gb"],
-            "full_met": bool(big_full["total_s"] < 60 and big_full["peak_rss_gb"] < 5),
+            "full_met": bool(big_full["total_s"] < 30 and big_full["peak_rss_gb"] < 4),
             "half_dofs": big_half["dofs"],
             "half_s": big_half["total_s"],
-            "half_met": bool(big_half["total_s"] < 30),
+            "half_met": bool(big_half["total_s"] < 10),
             "vert_bend_1_difference": abs(big_half["vert_bend_1_hz"] / big_full["vert_bend_1_hz"] - 1),
+        },
+        "memory_estimate": {
+            "largest_error": max(abs(r["estimate_gb"] / r["peak_rss_gb"] - 1) for r in rows),
+            "met": all(abs(r["estimate_gb"] / r["peak_rss_gb"] - 1) <= 0.15 for r in rows),
         },
     }
 
@@ -116,7 +123,8 @@ def report(results: dict) -> str:
     for r in results["rows"]:
         lines.append(
             f"  {'half' if r['half'] else 'full'} {r['mesh_size_m']:.3f} {r['dofs']:>9,}  {r['assembly_s']:6.1f} {r['factorisation_s']:6.1f} "
-            f"{r['eigen_s']:6.1f} {r['identification_s']:5.2f} {r['total_s']:6.1f}  {r['peak_rss_gb']:.2f}"
+            f"{r['eigen_s']:6.1f} {r['identification_s']:5.2f} {r['total_s']:6.1f}  {r['peak_rss_gb']:.2f} "
+            f"(estimated {r['estimate_gb']:.2f}, {100 * (r['estimate_gb'] / r['peak_rss_gb'] - 1):+.0f} %)"
         )
     e = results["exponents"]
     lines.append(
@@ -125,8 +133,16 @@ def report(results: dict) -> str:
     )
     f = results["finest"]
     lines.append(
-        f"  finest: full {f['full_dofs']:,} DOFs {f['full_s']:.1f} s {f['full_gb']:.2f} GB (target < 60 s, < 5 GB: met {f['full_met']}); "
-        f"half {f['half_dofs']:,} DOFs {f['half_s']:.1f} s (target < 30 s: met {f['half_met']}); "
-        f"VERT-BEND-1 half vs full {f['vert_bend_1_difference']:.1e}; plot out/benchmarks/shell_scale.png"
+        f"  finest: full {f['full_dofs']:,} DOFs {f['full_s']:.1f} s {f['full_gb']:.2f} GB (target < 30 s, < 4 GB: met {f['full_met']}"
+        + ("" if f["full_met"] else "  <-- MISSED")
+        + f"); half {f['half_dofs']:,} DOFs {f['half_s']:.1f} s (target < 10 s: met {f['half_met']}"
+        + ("" if f["half_met"] else "  <-- MISSED")
+        + f"); VERT-BEND-1 half vs full {f['vert_bend_1_difference']:.1e}; plot out/benchmarks/shell_scale.png"
+    )
+    m = results["memory_estimate"]
+    lines.append(
+        f"  memory estimate against the measured peak: largest error {100 * m['largest_error']:.0f} % (target 15 %: met {m['met']}"
+        + ("" if m["met"] else "  <-- MISSED")
+        + ")"
     )
     return "\n".join(lines)

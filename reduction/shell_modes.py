@@ -29,11 +29,13 @@ class ShellModes:
 
 
 #: Peak memory of a shell's assembly and modal solution, bytes = BASE + PER_DOF · DOFs (the DOFs
-#: solved). Measured peaks with PARDISO (box carbody, 20 modes): 0.39 GB at 63k DOFs, 0.69 GB
-#: at 125k, 1.82 GB at 354k, 2.47 GB at 488k (half model), 4.84 GB at 976k; SuperLU's factor
-#: takes about 4 times PARDISO's (1.6 GB against 0.48 GB at 85k).
-SHELL_MEMORY_BASE = 0.3e9
-SHELL_MEMORY_PER_DOF = {"pardiso": 5.2e3, "superlu": 2.0e4}
+#: solved), fitted to the peaks ``python -m benchmarks shell_scale`` measures with PARDISO (box
+#: carbody, full model 20 modes, half model 10; each size a fresh process): 0.18 GB at 16k DOFs,
+#: 0.25 at 32k, 0.52 at 89k, 1.28 at 254k, 2.52 at 488k (half), 4.89 at 976k; the estimate is
+#: within +5 % / −3 % of each. SuperLU's factor takes about 4 times PARDISO's (1.6 GB against
+#: 0.48 GB at 85k).
+SHELL_MEMORY_BASE = 0.1e9
+SHELL_MEMORY_PER_DOF = {"pardiso": 4.85e3, "superlu": 2.0e4}
 
 
 def shell_memory_bytes(n_dofs: int) -> float:

@@ -441,9 +441,11 @@ def _fe_modes(cb: CarbodyDescription, path, req, points, offsets, info, progress
         else:
             bar.set_description("coarser shells for the error estimate")
             fine = (fe.n_solved, sm.identification)
+            t0 = time.perf_counter()
             estimate = shell_discretisation(
                 carbody, req.mesh_size, half, basis.labels, fine, n_solve, bar.update
             )
+            info["estimate_seconds"] = time.perf_counter() - t0
     return replace(basis, source={**basis.source, "discretisation": estimate})
 
 

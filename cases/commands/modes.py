@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 
 from carbody.commands.common import add_command, add_quiet, note_unused
@@ -93,13 +94,21 @@ def run(args) -> int:
         mesh_file=args.mesh,
         progress=not args.quiet,
     )
+    t0 = time.perf_counter()
     with OutputFolder(args.out) as tmp:
         pngs = write_mode_files(tmp, basis, info, f"{name}, {model}")
+    files_s = time.perf_counter() - t0
     if "shell_model" in info:
         _print_identification(basis, info)
     else:
         print(basis.describe())
     source = f" from {args.mesh}" if args.mesh else ""
-    print(f"{model}{source}: {info['dofs']} DOFs, {info['seconds']:.2f} s")
+    split = ""
+    if "shell_modes" in info:
+        split = f" (its solve {info['shell_modes'].seconds:.2f} s"
+        if "estimate_seconds" in info:
+            split += f", the coarser shells of the error estimate {info['estimate_seconds']:.2f} s"
+        split += ")"
+    print(f"{model}{source}: {info['dofs']} DOFs, {info['seconds']:.2f} s{split}; files {files_s:.2f} s")
     print(f"wrote {args.out}/modes.npz, modes.vtu, modes.uff" + "".join(f", {p}" for p in pngs))
     return 0

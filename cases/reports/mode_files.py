@@ -44,13 +44,17 @@ def write_mode_files(out: Path, basis, info: dict, title: str = "") -> list[str]
     names = [f"mode_{k + 1}_{ident.labels[k]}_{ident.f_hz[k]:.3f}Hz" for k in range(ident.f_hz.size)]
     mesh = shell_mesh(info["shell_model"], sm.elastic_vectors, names)
     atomic_write(out / "modes.vtu", lambda p: meshio.write(p, mesh, file_format="vtu"))
+    # the pictures draw each element once (its corners: a quarter of the VTU's quads, the same
+    # points), which a page cannot tell apart and which draws four times faster
+    corners = shell_mesh(info["shell_model"], cells="quad9").cells_dict["quad9"][:, :4]
+    picture = meshio.Mesh(mesh.points, [("quad", corners)], point_data=mesh.point_data)
     pngs = []
     for k, label in zip(basis.source.get("modes", []), basis.labels, strict=False):
         png = f"mode_{label}.png"
         atomic_write(
             out / png,
             lambda p, k=k, label=label: shell_mode_shape(
-                mesh, names[k], p, f"{title}: {label}, {ident.f_hz[k]:.3f} Hz"
+                picture, names[k], p, f"{title}: {label}, {ident.f_hz[k]:.3f} Hz"
             ),
         )
         pngs.append(png)
