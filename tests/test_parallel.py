@@ -46,3 +46,25 @@ def test_a_figure_that_fails_in_a_worker_fails_the_write(tmp_path):
     with pytest.raises(RuntimeError, match="cannot draw"):
         write_figures(tmp_path, draws)
     assert not (tmp_path / "bad.png").exists()
+
+
+@pytest.mark.skipif(
+    sys.platform != "linux" or (os.cpu_count() or 1) < 2, reason="forked workers: Linux, 2 cores"
+)
+def test_the_error_estimate_computed_beside_the_solve_is_the_one_computed_after_it(monkeypatch):
+    from importlib import resources
+
+    from carbody.build.carbody_models import carbody_modes
+    from carbody.build.vehicle_file import read_vehicle_file
+
+    path, spec = read_vehicle_file(resources.files("carbody") / "vehicles" / "shell_with_openings.toml")
+    out = {}
+    for parallel in ("0", "1"):
+        monkeypatch.setenv("CARBODY_PARALLEL", parallel)
+        basis, info = carbody_modes(spec, path, mesh_size=0.625)
+        assert info["estimate_beside_solve"] is (parallel == "1")
+        out[parallel] = basis.source["discretisation"]["modes"]
+    for label, serial in out["0"].items():
+        beside = out["1"][label]
+        assert beside["rel_error"] == pytest.approx(serial["rel_error"], rel=1e-8, abs=1e-12)
+        assert beside["f_hz"] == pytest.approx(serial["f_hz"], rel=1e-10)

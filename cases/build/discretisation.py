@@ -18,19 +18,10 @@ class DiscretisationWarning(UserWarning):
     """A shell result whose estimated discretisation error exceeds :data:`SHELL_ERROR_TOL`."""
 
 
-def shell_discretisation(carbody, h: float, half: bool, labels, fine, n_solve: int, done=None) -> dict:
-    """Estimated discretisation error of the kept shell modes' frequencies, from two coarser
-    solves of the same model (nominal element sizes 2h and 4h).
-
-    ``fine`` is ``(DOFs solved, identification)`` of the solve at ``h``. The openings fix some
-    mesh lines, so a coarser nominal size coarsens by less: each level's effective size is
-    h·√(DOFs at h / its DOFs), and a level with the DOFs of a finer one (the same mesh) is left
-    out. Returns ``{"method", "mesh_size_m", "modes": {label: {"mesh_sizes_m", "f_hz",
-    "rel_error", "converged_hz", "observed_rate", "method"}}}`` (frequencies at the solve's EI:
-    the relative errors do not depend on it). ``done`` is called after each coarser solve."""
-    from carbody.reduction.refine import discretisation_error
-
-    levels = []  # (DOFs, identification), coarse to fine
+def coarse_levels(carbody, h: float, half: bool, n_solve: int, done=None) -> list:
+    """(DOFs, identification) of the same shell at the nominal element sizes 4h and 2h (a
+    mesh too coarse to build or identify is left out); ``done`` is called after each."""
+    levels = []
     for size in (4 * h, 2 * h):
         try:
             fe = assemble_shell(carbody, size, half=half)
@@ -39,6 +30,80 @@ def shell_discretisation(carbody, h: float, half: bool, labels, fine, n_solve: i
             pass
         if done is not None:
             done()
+    return levels
+
+
+def _coarse_in_child(args):
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(1):  # beside the fine solve's threads
+        return coarse_levels(*args)
+
+
+class CoarseLevels:
+    """The coarser levels of :func:`coarse_levels`, computed by a forked process while the
+    caller solves the fine mesh (two cores' worth of work at once: the fine solve's Lanczos
+    phase leaves a core idle much of the time); in the caller, later, where the machine has
+    one core, the platform cannot fork, or ``CARBODY_PARALLEL=0``.
+
+    Parameters
+    ----------
+    carbody, h, half, n_solve
+        As for :func:`coarse_levels`.
+    parallel : bool
+        Whether a process may be forked for them (the caller checks the memory of both).
+    """
+
+    def __init__(self, carbody, h: float, half: bool, n_solve: int, parallel: bool = True):
+        from carbody.conventions import worker_processes
+
+        self.args = (carbody, h, half, n_solve)
+        self._pool = self._future = None
+        self.parallel = bool(parallel and worker_processes() >= 2)
+        if self.parallel:
+            import multiprocessing
+            from concurrent.futures import ProcessPoolExecutor
+
+            self._pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("fork"))
+            self._future = self._pool.submit(_coarse_in_child, self.args)
+
+    def result(self, done=None) -> list:
+        """The levels (``done`` is called after each one computed here)."""
+        if self._future is None:
+            return coarse_levels(*self.args, done=done)
+        try:
+            levels = self._future.result()
+        finally:
+            self._pool.shutdown()
+        if done is not None:
+            for _ in range(2):
+                done()
+        return levels
+
+    def cancel(self) -> None:
+        """Stop the process (the fine solve failed)."""
+        if self._pool is not None:
+            self._pool.shutdown(cancel_futures=True)
+            for p in list(getattr(self._pool, "_processes", {}).values()):
+                p.kill()
+
+
+def shell_discretisation(
+    carbody, h: float, half: bool, labels, fine, n_solve: int, done=None, levels=None
+) -> dict:
+    """Estimated discretisation error of the kept shell modes' frequencies, from two coarser
+    solves of the same model (nominal element sizes 2h and 4h).
+
+    ``fine`` is ``(DOFs solved, identification)`` of the solve at ``h``. The openings fix some
+    mesh lines, so a coarser nominal size coarsens by less: each level's effective size is
+    h·√(DOFs at h / its DOFs), and a level with the DOFs of a finer one (the same mesh) is left
+    out. Returns ``{"method", "mesh_size_m", "modes": {label: {"mesh_sizes_m", "f_hz",
+    "rel_error", "converged_hz", "observed_rate", "method"}}}`` (frequencies at the solve's EI:
+    the relative errors do not depend on it). ``done`` is called after each coarser solve;
+    ``levels`` are the coarser levels computed already (:class:`CoarseLevels`)."""
+    from carbody.reduction.refine import discretisation_error
+
+    levels = list(coarse_levels(carbody, h, half, n_solve, done) if levels is None else levels)
     levels.append(fine)
     distinct = [lv for k, lv in enumerate(levels) if all(lv[0] != later[0] for later in levels[k + 1 :])]
     n_fine = fine[0]
