@@ -257,3 +257,26 @@ def test_pairs_follow_modes_that_cross(lab):
     assert vert["after"]["label"] == "VERT-BEND-1" and vert["after"]["model_mode"] == 1
     changed = {c["measured"] for c in target["pair_changes"]}
     assert {"test mode 1", "test mode 2"} <= changed
+
+
+def test_a_parameter_that_changes_the_mesh_is_fitted_with_shell_solves(tmp_path):
+    """The section's width moves every node: no Ritz model then, every evaluation a solve of
+    the shell as meshed for its parameters, and the width still comes out of the test."""
+    mesh = 1.25
+    text = _vehicle_text().replace(f"mesh_size_m = {MESH}", f"mesh_size_m = {mesh}")
+    (tmp_path / "vehicle.toml").write_text(text)
+    article = {"carbody.section.width_m": 3.3, "carbody.bending_stiffness_n_m2": 2.8525e9 * 0.98}
+    cb = _description(tmp_path / "vehicle.toml", article)
+    write_virtual_test(tmp_path / "test.uff", cb, mesh, sensor_grid(cb, 6), 5)
+    lines = ["[calibration]", 'vehicle = "vehicle.toml"', ""]
+    for k, v in article.items():
+        lines += ["[[parameter]]", f'path = "{k}"', f"min = {0.8 * v!r}", f"max = {1.2 * v!r}", ""]
+    lines += ["[[target]]", 'kind = "modes"', 'path = "test.uff"', "sensor_tolerance_m = 0.3"]
+    (tmp_path / "cal.toml").write_text("\n".join(lines) + "\n")
+    cal = Calibration(tmp_path / "cal.toml")
+    assert not cal._ritz_applies()
+    result = cal.fit()
+    assert result.ritz is None and result.met
+    for k, v in article.items():
+        assert result.parameters[k]["fitted"] == pytest.approx(v, rel=1e-3)
+    assert result.targets[0]["shell_solves"] > 5

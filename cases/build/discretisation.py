@@ -33,18 +33,23 @@ def coarse_levels(carbody, h: float, half: bool, n_solve: int, done=None) -> lis
     return levels
 
 
-def _coarse_in_child(args):
+def _coarse_in_child(conn, args):
     from threadpoolctl import threadpool_limits
 
-    with threadpool_limits(1):  # beside the fine solve's threads
-        return coarse_levels(*args)
+    try:
+        with threadpool_limits(1):  # beside the fine solve's threads
+            conn.send(("ok", coarse_levels(*args)))
+    except BaseException as exc:  # said to the caller, which computes them itself
+        conn.send(("failed", repr(exc)))
+    finally:
+        conn.close()
 
 
 class CoarseLevels:
     """The coarser levels of :func:`coarse_levels`, computed by a forked process while the
     caller solves the fine mesh (two cores' worth of work at once: the fine solve's Lanczos
     phase leaves a core idle much of the time); in the caller, later, where the machine has
-    one core, the platform cannot fork, or ``CARBODY_PARALLEL=0``.
+    one core, the platform cannot fork, ``CARBODY_PARALLEL=0``, or the process failed.
 
     Parameters
     ----------
@@ -58,34 +63,43 @@ class CoarseLevels:
         from carbody.conventions import worker_processes
 
         self.args = (carbody, h, half, n_solve)
-        self._pool = self._future = None
+        self._process = self._conn = None
         self.parallel = bool(parallel and worker_processes() >= 2)
         if self.parallel:
             import multiprocessing
-            from concurrent.futures import ProcessPoolExecutor
 
-            self._pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("fork"))
-            self._future = self._pool.submit(_coarse_in_child, self.args)
+            ctx = multiprocessing.get_context("fork")
+            self._conn, child = ctx.Pipe(duplex=False)
+            self._process = ctx.Process(target=_coarse_in_child, args=(child, self.args), daemon=True)
+            self._process.start()
+            child.close()
 
     def result(self, done=None) -> list:
-        """The levels (``done`` is called after each one computed here)."""
-        if self._future is None:
+        """The levels (``done`` is called after each one)."""
+        levels = None
+        if self._process is not None:
+            try:
+                status, value = self._conn.recv()
+                levels = value if status == "ok" else None
+            except EOFError:  # the process died (killed, out of memory): computed here
+                levels = None
+            finally:
+                self.cancel()
+        if levels is None:
             return coarse_levels(*self.args, done=done)
-        try:
-            levels = self._future.result()
-        finally:
-            self._pool.shutdown()
         if done is not None:
             for _ in range(2):
                 done()
         return levels
 
     def cancel(self) -> None:
-        """Stop the process (the fine solve failed)."""
-        if self._pool is not None:
-            self._pool.shutdown(cancel_futures=True)
-            for p in list(getattr(self._pool, "_processes", {}).values()):
-                p.kill()
+        """Stop the process and release it (the fine solve failed, or it is done)."""
+        if self._process is not None:
+            if self._process.is_alive():
+                self._process.kill()
+            self._process.join()
+            self._conn.close()
+            self._process = None
 
 
 def shell_discretisation(
