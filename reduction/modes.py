@@ -118,23 +118,8 @@ def solve_free_free(
         # a seeded start vector: ARPACK's own advances with every call in a process, so the
         # same model would give round-off-different modes depending on what was solved before
         v0 = np.random.default_rng(0).standard_normal(n_dofs)
-        if rigid is None:
-            op = spla.LinearOperator(K.shape, matvec=factor.solve, dtype=float)
-            lam, vec = spla.eigsh(K, k=n_want, M=M, sigma=sigma, which="LM", OPinv=op, tol=tol, v0=v0)
-        else:
-            R = _rigid_basis(K, M, rigid)
-            MR = M @ R
-
-            def solve_deflated(b):  # (K − σM)⁻¹ b with its rigid part removed (M-orthogonally)
-                x = factor.solve(b)
-                return x - R @ (MR.T @ x)
-
-            op = spla.LinearOperator(K.shape, matvec=solve_deflated, dtype=float)
-            v0 = v0 - R @ (MR.T @ v0)
-            lam, vec = spla.eigsh(
-                K, k=n_want - R.shape[1], M=M, sigma=sigma, which="LM", OPinv=op, tol=tol, v0=v0
-            )
-            lam, vec = np.concatenate([np.zeros(R.shape[1]), lam]), np.hstack([R, vec])
+        with _lanczos_threads():
+            lam, vec = _lanczos(K, M, sigma, factor, n_want, tol, v0, rigid)
         order = np.argsort(lam, kind="stable")
         lam, vec = lam[order], vec[:, order]
         # Lanczos vectors are M-orthonormal only to solver tolerance: renormalise
@@ -155,6 +140,36 @@ def solve_free_free(
     if keep > f.size:
         raise ValueError(f"only {f.size - n_rigid} elastic modes could be computed")
     return EigenSolution(f[:keep], vec[:, :keep], n_rigid, float(rigid_cutoff_hz), seconds)
+
+
+def _lanczos_threads():
+    """ARPACK's own BLAS (OpenBLAS) on one thread while the factorisation's library (PARDISO's
+    MKL) keeps its threads: the two pools otherwise fight for the cores at every Lanczos step,
+    the factor's solves included (shell, 500k DOFs, 2 cores: 15.2 s against 9.4 s, the same
+    modes to 1e-15). Only OpenBLAS is limited: a ``user_api="blas"`` limit would take MKL's
+    threads from PARDISO too."""
+    from threadpoolctl import ThreadpoolController
+
+    return ThreadpoolController().select(internal_api="openblas").limit(limits=1)
+
+
+def _lanczos(K, M, sigma, factor, n_want, tol, v0, rigid):
+    """(eigenvalues, vectors) nearest ``sigma`` by shift-invert Lanczos (ARPACK) on ``factor``
+    of K − σM; with ``rigid`` modes given, in their M-orthogonal complement (and returned at 0)."""
+    if rigid is None:
+        op = spla.LinearOperator(K.shape, matvec=factor.solve, dtype=float)
+        return spla.eigsh(K, k=n_want, M=M, sigma=sigma, which="LM", OPinv=op, tol=tol, v0=v0)
+    R = _rigid_basis(K, M, rigid)
+    MR = M @ R
+
+    def solve_deflated(b):  # (K − σM)⁻¹ b with its rigid part removed (M-orthogonally)
+        x = factor.solve(b)
+        return x - R @ (MR.T @ x)
+
+    op = spla.LinearOperator(K.shape, matvec=solve_deflated, dtype=float)
+    v0 = v0 - R @ (MR.T @ v0)
+    lam, vec = spla.eigsh(K, k=n_want - R.shape[1], M=M, sigma=sigma, which="LM", OPinv=op, tol=tol, v0=v0)
+    return np.concatenate([np.zeros(R.shape[1]), lam]), np.hstack([R, vec])
 
 
 def _rigid_basis(K, M, rigid) -> np.ndarray:
