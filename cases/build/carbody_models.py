@@ -25,12 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from carbody.build.description import PANEL_GROUP_NAMES, CarbodyDescription, carbody_description
-from carbody.build.discretisation import (
-    CoarseLevels,
-    DiscretisationWarning,
-    discretisation_notes,
-    shell_discretisation,
-)
+from carbody.build.discretisation import DiscretisationWarning, discretisation_notes, shell_discretisation
 from carbody.fem import Beam, assemble_beam, assemble_timoshenko, timoshenko_uniform
 from carbody.fem.sections import box_section, car_section
 from carbody.fem.shell import Opening, ShellCarbody, Wall, assemble_shell
@@ -424,35 +419,11 @@ def _fe_modes(cb: CarbodyDescription, path, req, points, offsets, info, progress
         from carbody.fem.shell import assemble_shell_mesh
 
         fe = assemble_shell_mesh(meshio.read(req.mesh_file), shell_carbody(cb, path).wall, mass=cb.mass_kg)
-        carbody, half = None, False  # not coarsened: no estimate
     else:
         carbody = shell_carbody(cb, path)
         half = use_half(carbody, req.symmetry, path)
         check_shell_mesh(carbody, req.mesh_size, half, f"{path}: carbody.modes: ")
         fe = assemble_shell(carbody, req.mesh_size, half=half)
-
-    coarse = None
-    if req.mesh_file is None:
-        from carbody.reduction.budget import memory_budget_bytes
-        from carbody.reduction.shell_modes import shell_memory_bytes
-
-        # beside the fine solve only where both fit (the 2h level has about a quarter of its DOFs)
-        both = shell_memory_bytes(fe.n_solved) + shell_memory_bytes(fe.n_solved // 4)
-        coarse = CoarseLevels(carbody, req.mesh_size, half, n_solve, parallel=both <= memory_budget_bytes())
-        info["estimate_beside_solve"] = coarse.parallel
-    try:
-        basis, estimate = _solved(
-            fe, n_solve, points, offsets, zeta, info, coarse, req, carbody, half, progress
-        )
-    except BaseException:
-        if coarse is not None:
-            coarse.cancel()
-        raise
-    return replace(basis, source={**basis.source, "discretisation": estimate})
-
-
-def _solved(fe, n_solve, points, offsets, zeta, info, coarse, req, carbody, half, progress):
-    """The fine solve, its basis and the discretisation estimate (from ``coarse``)."""
     from tqdm import tqdm
 
     with tqdm(
@@ -472,10 +443,10 @@ def _solved(fe, n_solve, points, offsets, zeta, info, coarse, req, carbody, half
             fine = (fe.n_solved, sm.identification)
             t0 = time.perf_counter()
             estimate = shell_discretisation(
-                carbody, req.mesh_size, half, basis.labels, fine, n_solve, levels=coarse.result(bar.update)
+                carbody, req.mesh_size, half, basis.labels, fine, n_solve, bar.update
             )
             info["estimate_seconds"] = time.perf_counter() - t0
-    return basis, estimate
+    return replace(basis, source={**basis.source, "discretisation": estimate})
 
 
 def carbody_modes(

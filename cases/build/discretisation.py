@@ -18,93 +18,7 @@ class DiscretisationWarning(UserWarning):
     """A shell result whose estimated discretisation error exceeds :data:`SHELL_ERROR_TOL`."""
 
 
-def coarse_levels(carbody, h: float, half: bool, n_solve: int, done=None) -> list:
-    """(DOFs, identification) of the same shell at the nominal element sizes 4h and 2h (a
-    mesh too coarse to build or identify is left out); ``done`` is called after each."""
-    levels = []
-    for size in (4 * h, 2 * h):
-        try:
-            fe = assemble_shell(carbody, size, half=half)
-            levels.append((fe.n_solved, solve_shell(fe, n_solve).identification))
-        except ValueError:  # a mesh too coarse to build or identify: one level fewer
-            pass
-        if done is not None:
-            done()
-    return levels
-
-
-def _coarse_in_child(conn, args):
-    from threadpoolctl import threadpool_limits
-
-    try:
-        with threadpool_limits(1):  # beside the fine solve's threads
-            conn.send(("ok", coarse_levels(*args)))
-    except BaseException as exc:  # said to the caller, which computes them itself
-        conn.send(("failed", repr(exc)))
-    finally:
-        conn.close()
-
-
-class CoarseLevels:
-    """The coarser levels of :func:`coarse_levels`, computed by a forked process while the
-    caller solves the fine mesh (two cores' worth of work at once: the fine solve's Lanczos
-    phase leaves a core idle much of the time); in the caller, later, where the machine has
-    one core, the platform cannot fork, ``CARBODY_PARALLEL=0``, or the process failed.
-
-    Parameters
-    ----------
-    carbody, h, half, n_solve
-        As for :func:`coarse_levels`.
-    parallel : bool
-        Whether a process may be forked for them (the caller checks the memory of both).
-    """
-
-    def __init__(self, carbody, h: float, half: bool, n_solve: int, parallel: bool = True):
-        from carbody.conventions import worker_processes
-
-        self.args = (carbody, h, half, n_solve)
-        self._process = self._conn = None
-        self.parallel = bool(parallel and worker_processes() >= 2)
-        if self.parallel:
-            import multiprocessing
-
-            ctx = multiprocessing.get_context("fork")
-            self._conn, child = ctx.Pipe(duplex=False)
-            self._process = ctx.Process(target=_coarse_in_child, args=(child, self.args), daemon=True)
-            self._process.start()
-            child.close()
-
-    def result(self, done=None) -> list:
-        """The levels (``done`` is called after each one)."""
-        levels = None
-        if self._process is not None:
-            try:
-                status, value = self._conn.recv()
-                levels = value if status == "ok" else None
-            except EOFError:  # the process died (killed, out of memory): computed here
-                levels = None
-            finally:
-                self.cancel()
-        if levels is None:
-            return coarse_levels(*self.args, done=done)
-        if done is not None:
-            for _ in range(2):
-                done()
-        return levels
-
-    def cancel(self) -> None:
-        """Stop the process and release it (the fine solve failed, or it is done)."""
-        if self._process is not None:
-            if self._process.is_alive():
-                self._process.kill()
-            self._process.join()
-            self._conn.close()
-            self._process = None
-
-
-def shell_discretisation(
-    carbody, h: float, half: bool, labels, fine, n_solve: int, done=None, levels=None
-) -> dict:
+def shell_discretisation(carbody, h: float, half: bool, labels, fine, n_solve: int, done=None) -> dict:
     """Estimated discretisation error of the kept shell modes' frequencies, from two coarser
     solves of the same model (nominal element sizes 2h and 4h).
 
@@ -113,11 +27,18 @@ def shell_discretisation(
     h·√(DOFs at h / its DOFs), and a level with the DOFs of a finer one (the same mesh) is left
     out. Returns ``{"method", "mesh_size_m", "modes": {label: {"mesh_sizes_m", "f_hz",
     "rel_error", "converged_hz", "observed_rate", "method"}}}`` (frequencies at the solve's EI:
-    the relative errors do not depend on it). ``done`` is called after each coarser solve;
-    ``levels`` are the coarser levels computed already (:class:`CoarseLevels`)."""
+    the relative errors do not depend on it). ``done`` is called after each coarser solve."""
     from carbody.reduction.refine import discretisation_error
 
-    levels = list(coarse_levels(carbody, h, half, n_solve, done) if levels is None else levels)
+    levels = []  # (DOFs, identification), coarse to fine
+    for size in (4 * h, 2 * h):
+        try:
+            fe = assemble_shell(carbody, size, half=half)
+            levels.append((fe.n_solved, solve_shell(fe, n_solve).identification))
+        except ValueError:  # a mesh too coarse to build or identify: one level fewer
+            pass
+        if done is not None:
+            done()
     levels.append(fine)
     distinct = [lv for k, lv in enumerate(levels) if all(lv[0] != later[0] for later in levels[k + 1 :])]
     n_fine = fine[0]

@@ -107,8 +107,7 @@ def run(args) -> int:
     if "shell_modes" in info:
         split = f" (its solve {info['shell_modes'].seconds:.2f} s"
         if "estimate_seconds" in info:
-            where = "computed beside it" if info.get("estimate_beside_solve") else "after it"
-            split += f"; the error estimate's coarser shells {info['estimate_seconds']:.2f} s more, {where}"
+            split += f"; the error estimate's coarser shells {info['estimate_seconds']:.2f} s more"
         split += ")"
     print(f"{model}{source}: {info['dofs']} DOFs, {info['seconds']:.2f} s{split}; files {files_s:.2f} s")
     print(f"wrote {args.out}/modes.npz, modes.vtu, modes.uff" + "".join(f", {p}" for p in pngs))
