@@ -46,3 +46,22 @@ def test_a_figure_that_fails_in_a_worker_fails_the_write(tmp_path):
     with pytest.raises(RuntimeError, match="cannot draw"):
         write_figures(tmp_path, draws)
     assert not (tmp_path / "bad.png").exists()
+
+
+def test_the_lanczos_iteration_limits_openblas_and_leaves_pardiso_its_threads():
+    from threadpoolctl import threadpool_info
+
+    from carbody.reduction.modes import _lanczos_threads
+    from carbody.reduction.solvers import pardiso_available
+
+    pardiso_available()  # MKL loaded where it is installed
+    with _lanczos_threads():  # every library its scan finds is loaded now
+        pass
+    before = {i["filepath"]: i["num_threads"] for i in threadpool_info()}
+    with _lanczos_threads():
+        inside = threadpool_info()
+    assert [i for i in inside if i["internal_api"] == "openblas"]
+    for i in inside:
+        expected = 1 if i["internal_api"] == "openblas" else before[i["filepath"]]
+        assert i["num_threads"] == expected, i
+    assert {i["filepath"]: i["num_threads"] for i in threadpool_info()} == before  # restored
