@@ -28,22 +28,14 @@ TARGET_S = 300.0
 
 
 def _folder(d: Path, mesh: float) -> Path:
-    from carbody.analyses.calibration import _set, split_path
-    from carbody.analyses.modal_test import sensor_grid, write_virtual_test
-    from carbody.build.description import carbody_description
-    from carbody.build.vehicle_file import read_vehicle_file
-    from carbody.inputs.schema import VehicleFile, validate, vehicle_rules
+    from carbody.analyses.modal_test import changed_carbody, sensor_grid, write_virtual_test
 
     folder = d / f"mesh_{mesh:g}"
     folder.mkdir()
     text = (resources.files("carbody") / "vehicles" / "shell_with_openings.toml").read_text()
     text = "\n".join(f"mesh_size_m = {mesh}" if s.startswith("mesh_size_m") else s for s in text.splitlines())
     (folder / "vehicle.toml").write_text(text)
-    p, spec = read_vehicle_file(folder / "vehicle.toml")
-    data = spec.model_dump(exclude_none=True)
-    for k, v in TRUE.items():
-        _set(data, split_path(k), v)
-    cb = carbody_description(validate(VehicleFile, data, p, vehicle_rules))
+    cb = changed_carbody(folder / "vehicle.toml", TRUE)
     write_virtual_test(folder / "test.uff", cb, mesh, sensor_grid(cb), 6, unit_m=1e-3)
     return folder
 

@@ -40,12 +40,8 @@ modes = [1, 2, 3, 4]
 
 
 def main(out: Path) -> dict:
-    from carbody.analyses.calibration import _set, split_path
-    from carbody.analyses.modal_test import sensor_grid, write_virtual_test
-    from carbody.build.description import carbody_description
-    from carbody.build.vehicle_file import read_vehicle_file
+    from carbody.analyses.modal_test import changed_carbody, sensor_grid, write_virtual_test
     from carbody.cli import main as carbody
-    from carbody.inputs.schema import VehicleFile, validate, vehicle_rules
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -54,11 +50,7 @@ def main(out: Path) -> dict:
     (out / "vehicle.toml").write_text(text)
 
     # the test article: the same carbody with its own floor and roof
-    path, spec = read_vehicle_file(out / "vehicle.toml")
-    data = spec.model_dump(exclude_none=True)
-    for key, value in TEST_ARTICLE.items():
-        _set(data, split_path(key), value)
-    article = carbody_description(validate(VehicleFile, data, path, vehicle_rules))
+    article = changed_carbody(out / "vehicle.toml", TEST_ARTICLE)
     write_virtual_test(
         out / "modal_test.uff", article, MESH, sensor_grid(article), 6, unit_m=1e-3, floor_m=1.25
     )

@@ -10,17 +10,20 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from carbody.analyses.calibration import Calibration, _set, split_path
-from carbody.analyses.modal_test import ModeComparison, pair_modes, sensor_grid, write_virtual_test
+from carbody.analyses.calibration import Calibration
+from carbody.analyses.modal_test import (
+    ModeComparison,
+    changed_carbody,
+    pair_modes,
+    sensor_grid,
+    write_virtual_test,
+)
 from carbody.build.carbody_models import shell_carbody
-from carbody.build.description import carbody_description
-from carbody.build.vehicle_file import read_vehicle_file
 from carbody.cli import main
 from carbody.fem.shell import assemble_shell
 from carbody.fem.shell.parts import shell_parts
 from carbody.inputs.errors import InputError
 from carbody.inputs.modal_file import read_uff
-from carbody.inputs.schema import VehicleFile, validate, vehicle_rules
 from carbody.reduction.io import write_uff_modes
 from carbody.reduction.ritz import RitzModel
 from carbody.reduction.shell_modes import solve_shell
@@ -44,11 +47,7 @@ def _vehicle_text() -> str:
 
 
 def _description(path, changes):
-    p, spec = read_vehicle_file(path)
-    data = spec.model_dump(exclude_none=True)
-    for k, v in changes.items():
-        _set(data, split_path(k), v)
-    return carbody_description(validate(VehicleFile, data, p, vehicle_rules))
+    return changed_carbody(path, changes)
 
 
 def _calibration(folder: Path, test_file: str, extra: str = "") -> Path:

@@ -407,3 +407,17 @@ def write_virtual_test(
         length_unit_m=unit_m,
     )
     return {"f_hz": sm.f_hz.tolist(), "labels": list(sm.labels), "nodes": node.tolist()}
+
+
+def changed_carbody(vehicle_path, changes: dict):
+    """The carbody of the vehicle file ``vehicle_path`` with the values at the TOML paths of
+    ``changes`` replaced ({path: value}, e.g. ``{"carbody.section.floor.thickness_m": 0.15}``):
+    a test article for :func:`write_virtual_test`, as a :class:`CarbodyDescription`."""
+    from carbody.analyses.calibration import _set, split_path
+    from carbody.build.vehicle_file import read_vehicle_file
+
+    path, spec = read_vehicle_file(vehicle_path)
+    data = spec.model_dump(exclude_none=True)
+    for key, value in changes.items():
+        _set(data, split_path(key), value)
+    return carbody_description(_validated(data, path))
