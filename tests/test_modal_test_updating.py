@@ -279,3 +279,12 @@ def test_a_parameter_that_changes_the_mesh_is_fitted_with_shell_solves(tmp_path)
     for k, v in article.items():
         assert result.parameters[k]["fitted"] == pytest.approx(v, rel=1e-3)
     assert result.targets[0]["shell_solves"] > 5
+
+
+def test_check_lists_the_measured_modes_and_their_sensors(lab, capsys):
+    folder, exact = lab
+    assert main(["check", str(_calibration(folder, "exact.uff"))]) == 0
+    out = capsys.readouterr().out
+    assert "target[0]: 6 measured modes (test mode 1 " in out
+    assert f"{exact['f_hz'][0]:.3f} Hz" in out
+    assert "at 40 sensors, 120 translations measured; the farthest sensor 0 mm" in out

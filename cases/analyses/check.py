@@ -158,6 +158,7 @@ def check(path) -> tuple[str, list[str]]:
         extra = [
             f"{len(cal.spec.parameter)} parameters, {len(cal.spec.target)} targets; vehicle {cal.vehicle_path}"
         ]
+        extra += [f"target[{i}]: {mt.describe()}" for i, mt in cal.mode_targets.items()]
     elif "study" in raw:
         kind = "study"
         study = load_study(p)

@@ -186,7 +186,7 @@ class ModesTarget:
         shell = shell_carbody(carbody_description(vehicle_spec), vehicle_path)
         check_shell_mesh(shell, self.mesh_size, False, f"{vehicle_path}: carbody.modes: ")
         self._model = assemble_shell(shell, self.mesh_size)
-        matched_nodes(
+        _, self.sensor_distance_m = matched_nodes(
             self.measured.sensors, self._model.nodes, self.tolerance_m, self.path, self.measured.node_ids
         )
 
@@ -319,6 +319,18 @@ class ModesTarget:
                     }
                 )
         return out
+
+    def describe(self) -> str:
+        """What the target holds, for ``carbody check``: the measured modes, the sensors and
+        how far they lie from the model's nodes."""
+        m = self.measured
+        modes = ", ".join(f"{n} {f:.3f} Hz" for n, f in zip(m.names, m.f_hz, strict=True))
+        return (
+            f"{m.n_modes} measured modes ({modes}) at {m.sensors.shape[0]} sensors, {int(m.measured.sum())} "
+            f"translations measured; the farthest sensor {1000 * self.sensor_distance_m.max():.0f} mm from a node of "
+            f"the whole shell ({self.mesh_size:g} m elements, {self._model.n_solved:,} DOFs); "
+            f"{self.n_model} model modes are paired with them"
+        )
 
     def what(self) -> str:
         return f"{self.measured.n_modes} measured modes ({self.path.name}, {self.measured.sensors.shape[0]} sensors)"
