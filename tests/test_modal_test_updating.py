@@ -288,3 +288,76 @@ def test_check_lists_the_measured_modes_and_their_sensors(lab, capsys):
     assert "target[0]: 6 measured modes (test mode 1 " in out
     assert f"{exact['f_hz'][0]:.3f} Hz" in out
     assert "at 40 sensors, 120 translations measured; the farthest sensor 0 mm" in out
+
+
+def _first_comparison(folder, extra=""):
+    cal = Calibration(_calibration(folder, "exact.uff", extra))
+    mt = cal.mode_targets[0]
+    return mt, mt.compare(cal.data_at(cal.start))
+
+
+def test_every_key_of_a_modes_target_changes_what_it_sees(lab):
+    folder, _ = lab
+    mt, c = _first_comparison(folder)
+    assert (c.pairs >= 0).all()
+    _, strict = _first_comparison(folder, "mac_threshold = 0.995")
+    assert (strict.pairs < 0).any() and (strict.pairs >= 0).any()  # TORSION-1 starts at MAC 0.988
+    r = mt.residuals(c)
+    for extra, half, factor in (("frequency_weight = 3.0", 0, 3.0), ("mac_weight = 0.5", 1, 0.5)):
+        other, c2 = _first_comparison(folder, extra)
+        r2 = other.residuals(c2).reshape(2, -1)
+        np.testing.assert_allclose(r2[half], factor * r.reshape(2, -1)[half], rtol=1e-8, atol=1e-14)
+        np.testing.assert_allclose(r2[1 - half], r.reshape(2, -1)[1 - half], rtol=1e-8, atol=1e-14)
+    labelled, _ = _first_comparison(folder, 'labels = ["test mode 2", "test mode 4"]')
+    assert labelled.measured.names == ("test mode 2", "test mode 4")
+    # the floor 5 cm off the one the file was written with: accepted at the default tolerance
+    # (the mesh size), refused below the distance it puts the sensors at
+    text = _calibration(folder, "exact.uff").read_text().replace("floor_m = 1.2", "floor_m = 1.25")
+    (folder / "tol.toml").write_text(text)
+    assert Calibration(folder / "tol.toml").mode_targets[0].sensor_distance_m.max() == pytest.approx(0.05)
+    (folder / "tol.toml").write_text(text + "sensor_tolerance_m = 0.04\n")
+    with pytest.raises(InputError, match=r"farther than sensor_tolerance_m = 0\.04 m"):
+        Calibration(folder / "tol.toml")
+
+
+def test_the_file_frame_keys_put_the_sensors_in_the_shell_frame(lab):
+    """The same test written with the carbody along y, z vertical shown as x, the centre at
+    y = 5 m: axis, vertical and centre_m bring every sensor and shape back."""
+    from carbody.inputs.modal_test import read_measured_modes
+
+    folder, _ = lab
+    ref = read_measured_modes(folder / "exact.uff", length=25.0, floor_m=1.2)
+    data = read_uff(folder / "exact.uff", require_mass=False)
+    order = [2, 0, 1]  # file x = vertical, y = along, z = lateral
+    nodes = data["nodes"][:, order] + np.array([0.0, 5.0, 0.0])
+    write_uff_modes(
+        folder / "rotated.uff", nodes, data["f_hz"], data["shapes"][:, :, order], names=data["names"]
+    )
+    got = read_measured_modes(
+        folder / "rotated.uff", length=25.0, axis="y", vertical="x", centre_m=5.0, floor_m=1.2
+    )
+    np.testing.assert_allclose(got.sensors, ref.sensors, atol=1e-9)
+    np.testing.assert_allclose(got.shapes, ref.shapes, rtol=1e-12)
+    shifted = read_measured_modes(
+        folder / "rotated.uff", length=25.0, axis="y", vertical="x", centre_m=0.0, floor_m=1.2
+    )
+    np.testing.assert_allclose(
+        shifted.sensors[:, 0] - ref.sensors[:, 0], 5.0, atol=1e-9
+    )  # centre_m moves them
+
+
+def test_a_mode_without_frequency_or_shape_is_refused(lab):
+    from carbody.inputs.modal_test import read_measured_modes
+
+    folder, _ = lab
+    data = read_uff(folder / "exact.uff", require_mass=False)
+    shapes = data["shapes"].copy()
+    shapes[1] = 0.0
+    write_uff_modes(folder / "flat.uff", data["nodes"], data["f_hz"], shapes)
+    with pytest.raises(ValueError, match=r"mode 2 \(mode 2\) is zero at every sensor"):
+        read_measured_modes(folder / "flat.uff", length=25.0, floor_m=1.2)
+    f = data["f_hz"].copy()
+    f[0] = 0.0
+    write_uff_modes(folder / "nofreq.uff", data["nodes"], f, data["shapes"])
+    with pytest.raises(ValueError, match="frequency 0 Hz"):
+        read_measured_modes(folder / "nofreq.uff", length=25.0, floor_m=1.2)

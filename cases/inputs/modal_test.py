@@ -127,7 +127,7 @@ def read_measured_modes(
         out = _npz_test(path, length, (axis, vertical, centre_m, floor_m, length_unit))
     else:
         out = _uff_test(path, length, axis, vertical, centre_m, floor_m, length_unit)
-    return _chosen(out, modes, labels)
+    return _checked(_chosen(out, modes, labels))
 
 
 def _uff_test(path, length, axis, vertical, centre_m, floor_m, length_unit) -> MeasuredModes:
@@ -192,6 +192,19 @@ def _npz_test(path, length, frame) -> MeasuredModes:
         measured,
         shapes,
     )
+
+
+def _checked(m: MeasuredModes) -> MeasuredModes:
+    """Refuse a mode without a positive frequency or without any measured translation."""
+    for k in range(m.n_modes):
+        what = f"mode {m.numbers[k]} ({m.names[k]})"
+        if not m.f_hz[k] > 0:
+            raise _fail(
+                m.path, f"{what} has the frequency {m.f_hz[k]:g} Hz; a measured mode's must be positive"
+            )
+        if not np.any(m.shapes[k][m.measured]):
+            raise _fail(m.path, f"{what} is zero at every sensor: no shape to pair by")
+    return m
 
 
 def _chosen(m: MeasuredModes, modes, labels) -> MeasuredModes:
