@@ -276,3 +276,11 @@ def test_the_plots_run_along_the_numeric_axis():
     )
     assert plot_axis({"speed_kmh": [200.0, 300.0], "seed": [1, 2, 3], "mount": ["a", "b"]}) == "speed_kmh"
     assert plot_axis({"mount": ["a", "b"]}) == "mount"
+
+
+def test_dask_workers_run_blas_on_one_thread():
+    pytest.importorskip("distributed")
+    from carbody.coupling.threads import blas_threads
+
+    with make_executor("dask", workers=2) as ex:
+        assert {ex.submit(blas_threads).result() for _ in range(4)} == {1}

@@ -15,6 +15,8 @@ from concurrent.futures import ProcessPoolExecutor
 from carbody.reduction.budget import memory_budget_bytes
 
 KINDS = ("serial", "local", "dask")
+#: The variables that give BLAS libraries loaded later one thread.
+ONE_THREAD = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 
 
 def _one_thread(budget_gb: float | None = None):
@@ -29,10 +31,15 @@ def _one_thread(budget_gb: float | None = None):
     # a forked worker inherits the command's handler, which turns SIGTERM into an exception
     # that the pool would hand back as a row's result: a worker told to stop, stops
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
-    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-        os.environ[var] = "1"  # for BLAS libraries loaded later
     if budget_gb is not None:
         os.environ["CARBODY_MEMORY_GB"] = repr(budget_gb)
+    _blas_one_thread()
+
+
+def _blas_one_thread() -> None:
+    """BLAS on one thread in this process, for the libraries loaded now and later."""
+    for var in ONE_THREAD:
+        os.environ[var] = "1"
     import numpy  # noqa: F401  (load BLAS now, so that the limit below reaches it)
     from threadpoolctl import threadpool_limits
 
@@ -96,9 +103,11 @@ def make_executor(kind: str = "local", workers: int | None = None, scheduler: st
                 threads_per_worker=1,
                 processes=True,
                 dashboard_address=None,
-                env={"CARBODY_MEMORY_GB": repr(share)},
+                env={"CARBODY_MEMORY_GB": repr(share), **dict.fromkeys(ONE_THREAD, "1")},
             )
             client = Client(cluster)
+        # every worker (a scheduler's too) one BLAS thread: rows are small dense kernels
+        client.run(_blas_one_thread)
         try:
             yield client.get_executor()
         finally:
