@@ -180,6 +180,7 @@ class ModesTarget:
         self._vectors = self.measured.vectors()
         self._parts = None
         self.ritz = None
+        self._last_vectors = None  # (key, vectors) of the last shell solved by model_modes
         # the mesh at the start: sensors off the model's surface are refused before any solve
         from carbody.fem.shell import assemble_shell
 
@@ -195,21 +196,47 @@ class ModesTarget:
     def model_modes(self, data: dict):
         """The shell's modes for the vehicle data ``data`` (kept for the last few parameter sets;
         an EI change alone only rescales a kept solution)."""
-        from carbody.build.carbody_models import EI_REF
-
         cb = carbody_description(_validated(data, self.vehicle_path))
-        key = repr(replace(cb, bending_stiffness_n_m2=EI_REF).key())
+        key = self._key(cb)
         if key in self._kept:
             self._kept.move_to_end(key)
             sm, ei = self._kept[key]
             return replace(sm, f_hz=sm.f_hz * np.sqrt(cb.bending_stiffness_n_m2 / ei))
-        sm = surface_modes(cb, self.mesh_size, self.n_model, self.vehicle_path)
+        # as many modes as a Ritz basis about this point takes, its vectors kept for one
+        # (expand_about here then needs no solve of its own)
+        full = surface_modes(cb, self.mesh_size, self.n_model + RITZ_EXTRA_MODES, self.vehicle_path, True)
         self.solves += 1
-        self.solve_seconds += sm.seconds
+        self.solve_seconds += full.seconds
+        self._last_vectors = (key, full.vectors)
+        n = self.n_model
+        sm = replace(
+            full,
+            f_hz=full.f_hz[:n],
+            translations=full.translations[:, :, :n],
+            labels=full.labels[:n],
+            vectors=None,
+        )
         self._kept[key] = (sm, cb.bending_stiffness_n_m2)
         while len(self._kept) > KEPT_SOLUTIONS:
             self._kept.popitem(last=False)
         return sm
+
+    @staticmethod
+    def _key(cb) -> str:
+        """What the shell's modes depend on but EI (which only scales their frequencies), its
+        numbers to 12 digits: the log-parameter round trip exp(log v) must find v's solution."""
+        from carbody.build.carbody_models import EI_REF
+
+        def rounded(x):
+            if isinstance(x, float):
+                return float(f"{x:.12g}")
+            if isinstance(x, dict):
+                return {k: rounded(v) for k, v in x.items()}
+            if isinstance(x, list | tuple):
+                return [rounded(v) for v in x]
+            return x
+
+        return repr(rounded(replace(cb, bending_stiffness_n_m2=EI_REF).key()))
 
     # --- the Ritz model: many evaluations per shell solve ----------------------------------------
 
@@ -234,16 +261,21 @@ class ModesTarget:
         shell = self._shell(data)
         if self._parts is None:
             self._parts = shell_parts(self._model)
-        K, M = self._parts.matrices(shell)
-        fe = replace(self._parts.model, stiffness=K, mass=M)
-        sm = solve_shell(fe, self.n_model + RITZ_EXTRA_MODES)
+        key = self._key(carbody_description(_validated(data, self.vehicle_path)))
+        if self._last_vectors is not None and self._last_vectors[0] == key:
+            V = self._last_vectors[1]  # solved here already (model_modes): the same mesh and DOFs
+        else:
+            K, M = self._parts.matrices(shell)
+            V = solve_shell(replace(self._parts.model, stiffness=K, mass=M), self.n_model + RITZ_EXTRA_MODES)
+            V = V.solution.vectors
+            self.solves += 1
+        nodes = self._parts.model.nodes
         node, _ = matched_nodes(
-            self.measured.sensors, fe.nodes, self.tolerance_m, self.path, self.measured.node_ids
+            self.measured.sensors, nodes, self.tolerance_m, self.path, self.measured.node_ids
         )
         rows = (6 * node[:, None] + np.arange(3)[None, :]).ravel()
-        self.ritz = RitzModel(self._parts, sm.solution.vectors, rows)
-        self._ritz_nodes = fe.nodes[node]
-        self.solves += 1
+        self.ritz = RitzModel(self._parts, V, rows)
+        self._ritz_nodes = nodes[node]
         self.solve_seconds += time.perf_counter() - t0
 
     def exact(self) -> None:

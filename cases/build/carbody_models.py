@@ -514,6 +514,9 @@ class SurfaceModes:
         Element size [m].
     seconds : float
         Assembly and solution [s].
+    vectors : ndarray or None
+        Every mode on every DOF, rigid-body modes first (mass-normalised; E does not change
+        them), where asked for (``keep_vectors``).
     """
 
     nodes: np.ndarray
@@ -523,9 +526,10 @@ class SurfaceModes:
     n_dofs: int
     mesh_size: float
     seconds: float
+    vectors: np.ndarray | None = None
 
 
-def surface_modes(carbody, mesh_size: float, n_elastic: int, path="") -> SurfaceModes:
+def surface_modes(carbody, mesh_size: float, n_elastic: int, path="", keep_vectors=False) -> SurfaceModes:
     """The lowest ``n_elastic`` elastic modes of the whole shell (no symmetry: a test measures
     the antisymmetric modes too), solved at :data:`EI_REF` and scaled to the carbody's EI.
 
@@ -537,6 +541,8 @@ def surface_modes(carbody, mesh_size: float, n_elastic: int, path="") -> Surface
     n_elastic : int
     path : str
         The file the carbody came from, for messages.
+    keep_vectors : bool
+        Keep every mode on every DOF (``vectors``), e.g. for a Ritz basis.
     """
     cb = _described(carbody)
     t0 = time.perf_counter()
@@ -557,4 +563,5 @@ def surface_modes(carbody, mesh_size: float, n_elastic: int, path="") -> Surface
         int(fe.n_solved),
         float(mesh_size),
         time.perf_counter() - t0,
+        sm.solution.vectors if keep_vectors else None,
     )
