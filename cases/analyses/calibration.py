@@ -335,11 +335,13 @@ class Calibration:
         t0 = time.perf_counter()
         self.evaluations = 0
         x_file = np.log(self.start)
+        ritz = self._ritz_applies()
         if self.mode_targets:  # which measured modes enter the fit: those paired at the start
+            for mt in self.mode_targets.values():
+                mt.ritz_basis = ritz
             for i, c in enumerate(self.achieved(self.start)):
                 if i in self.mode_targets:
                     self.mode_targets[i].start(c)
-        ritz = self._ritz_applies()
         local = self._ritz_local if ritz else self._local
         self.ritz_log = [] if ritz else None
         best = local(x_file)

@@ -181,6 +181,7 @@ class ModesTarget:
         self._parts = None
         self.ritz = None
         self._last_vectors = None  # (key, vectors) of the last shell solved by model_modes
+        self.ritz_basis = False  # set by a fit that will use Ritz models (expand_about)
         # the mesh at the start: sensors off the model's surface are refused before any solve
         from carbody.fem.shell import assemble_shell
 
@@ -202,12 +203,13 @@ class ModesTarget:
             self._kept.move_to_end(key)
             sm, ei = self._kept[key]
             return replace(sm, f_hz=sm.f_hz * np.sqrt(cb.bending_stiffness_n_m2 / ei))
-        # as many modes as a Ritz basis about this point takes, its vectors kept for one
-        # (expand_about here then needs no solve of its own)
-        full = surface_modes(cb, self.mesh_size, self.n_model + RITZ_EXTRA_MODES, self.vehicle_path, True)
+        # for a Ritz search, as many modes as its basis takes and their vectors kept (its first
+        # basis, about this point, then needs no solve of its own)
+        extra = RITZ_EXTRA_MODES if self.ritz_basis else 0
+        full = surface_modes(cb, self.mesh_size, self.n_model + extra, self.vehicle_path, self.ritz_basis)
         self.solves += 1
         self.solve_seconds += full.seconds
-        self._last_vectors = (key, full.vectors)
+        self._last_vectors = (key, full.vectors) if self.ritz_basis else None
         n = self.n_model
         sm = replace(
             full,
