@@ -108,6 +108,17 @@ def test_virtual_test_is_recovered(lab):
     assert target["shell_solves"] <= 10
     for name in ("mac_before.png", "mac_after.png", "updated_model.json", "vehicle.toml"):
         assert (folder / "out_exact" / name).is_file()
+    # the paired modes state their discretisation error, as every shell result does: the whole
+    # shell's estimate of VERT-BEND-1 is the half model's of the fitted vehicle
+    from carbody.build.vehicle_file import load_vehicle
+
+    est = target["discretisation"]["modes"]
+    assert est["LOCAL-4"]["rel_error"] is None
+    half = load_vehicle(folder / "out_exact" / "vehicle.toml").vehicle.carbody.modes
+    half_est = half.source["discretisation"]["modes"]["VERT-BEND-1"]["rel_error"]
+    assert est["VERT-BEND-1"]["rel_error"] == pytest.approx(half_est, rel=0.05)
+    assert abs(half_est) > 1e-3  # a coarse mesh: the check compares real errors
+    assert "VERT-BEND-1 +" in (folder / "out_exact" / "calibration.md").read_text()
     updated = json.loads((folder / "out_exact" / "updated_model.json").read_text())
     f0 = updated["start"]["carbody_modes_hz"]["VERT-BEND-1"]
     f1 = updated["updated"]["carbody_modes_hz"]["VERT-BEND-1"]
@@ -134,6 +145,13 @@ def test_noisy_test_with_a_mode_the_model_cannot_match(lab):
         assert m["after"]["mac"] > 0.99
     for path, true in TRUE.items():
         assert result.parameters[path]["fitted"] == pytest.approx(true, rel=2e-2)
+    from dataclasses import replace
+
+    from carbody.analyses.calibration import report
+
+    assert "not converged" not in report(cal, result)
+    stopped = replace(result, ritz=[*result.ritz[:-1], {**result.ritz[-1], "step_log": 1e-3}])
+    assert "The Ritz search stopped after" in report(cal, stopped) and "not converged" in report(cal, stopped)
 
 
 def test_shell_parts_rebuild_the_assembly(tmp_path):

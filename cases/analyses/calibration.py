@@ -506,6 +506,7 @@ class Calibration:
         d = np.sqrt(np.clip(np.diag(cov), 1e-300, None))
         corr = cov / np.outer(d, d)
         fitted = np.exp(r.x)
+        self._fitted_x = r.x
         x_file = np.log(self.start)
         before, after = self.achieved(self.start), self.achieved(fitted)
         measure0, measure1 = self._per_target(x_file), self._per_target(r.x)
@@ -568,6 +569,7 @@ class Calibration:
             "sensor_distance_max_m": float(after.sensor_distance_m.max()),
             "shell_solves": mt.solves,
             "shell_solve_seconds": mt.solve_seconds,
+            "discretisation": mt.discretisation(self.data_at(np.exp(self._fitted_x)), after),
         }
 
     def _what(self, i: int) -> str:
@@ -715,6 +717,13 @@ def report(cal: Calibration, result: CalibrationResult, updated: dict | None = N
                 f"| {t['what']} | {t['target']:g} Hz | {t['start']:.4f} Hz | {t['achieved']:.6f} Hz | "
                 f"{100 * t['residual_rel']:+.2e} % | {mark[t['met']]} |"
             )
+    if result.ritz and result.ritz[-1]["step_log"] > RITZ_XTOL:
+        lines += [
+            "",
+            f"The Ritz search stopped after {len(result.ritz)} shell solves with its last step "
+            f"{result.ritz[-1]['step_log']:.1e} (log parameter) above {RITZ_XTOL:g}: not converged; "
+            "the values above are evaluated exactly at where it stopped.",
+        ]
     sv = result.singular_values
     lines += [
         "",
@@ -796,6 +805,25 @@ def modes_report(t: dict) -> list[str]:
             "Not matched by any model mode (MAC below the threshold), reported and not forced: "
             + ", ".join(t["not_matched"])
             + "."
+        )
+    d = t.get("discretisation")
+    if d:
+        from carbody.build.discretisation import SHELL_ERROR_TOL
+
+        parts = [
+            f"{lab} unknown ({e['method']})"
+            if e["rel_error"] is None
+            else f"{lab} {100 * e['rel_error']:+.2f} %"
+            + (
+                f" (ABOVE the {100 * SHELL_ERROR_TOL:g} % tolerance)"
+                if abs(e["rel_error"]) > SHELL_ERROR_TOL
+                else ""
+            )
+            for lab, e in d["modes"].items()
+        ]
+        lines.append(
+            f"Estimated discretisation error of the paired model modes at mesh size {d['mesh_size_m']:g} m "
+            f"({d['method']}): " + "; ".join(parts) + "."
         )
     changes = t["pair_changes"]
     if changes:

@@ -206,7 +206,11 @@ class ModesTarget:
         # for a Ritz search, as many modes as its basis takes and their vectors kept (its first
         # basis, about this point, then needs no solve of its own)
         extra = RITZ_EXTRA_MODES if self.ritz_basis else 0
-        full = surface_modes(cb, self.mesh_size, self.n_model + extra, self.vehicle_path, self.ritz_basis)
+        # the start's shell is assembled already (__init__): solved as it is
+        same = self._model if shell_carbody(cb, self.vehicle_path) == self._model.carbody else None
+        full = surface_modes(
+            cb, self.mesh_size, self.n_model + extra, self.vehicle_path, self.ritz_basis, same
+        )
         self.solves += 1
         self.solve_seconds += full.seconds
         self._last_vectors = (key, full.vectors) if self.ritz_basis else None
@@ -353,6 +357,28 @@ class ModesTarget:
                     }
                 )
         return out
+
+    def discretisation(self, data: dict, comparison: ModeComparison) -> dict:
+        """The estimated discretisation error of the paired model modes at the vehicle data
+        ``data`` (two coarser solves of the whole shell, as every shell result states it):
+        ``{label: {"rel_error", "method"}}``. A local mode has no label to follow across meshes
+        and is not estimated."""
+        from carbody.build.discretisation import shell_discretisation
+
+        sm = self.model_modes(data)
+        paired = [comparison.labels[j] for j in comparison.pairs if j >= 0]
+        named = [lab for lab in paired if not lab.startswith("LOCAL") and lab in sm.identification.labels]
+        est = shell_discretisation(
+            self._shell(data), self.mesh_size, False, named, (sm.n_dofs, sm.identification), self.n_model
+        )
+        out = {
+            lab: {"rel_error": est["modes"][lab].get("rel_error"), "method": est["modes"][lab]["method"]}
+            for lab in named
+        }
+        for lab in paired:
+            if lab not in out:
+                out[lab] = {"rel_error": None, "method": "a local mode: no label to follow across meshes"}
+        return {"mesh_size_m": self.mesh_size, "method": est["method"], "modes": out}
 
     def describe(self) -> str:
         """What the target holds, for ``carbody check``: the measured modes, the sensors and

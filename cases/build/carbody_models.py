@@ -517,6 +517,9 @@ class SurfaceModes:
     vectors : ndarray or None
         Every mode on every DOF, rigid-body modes first (mass-normalised; E does not change
         them), where asked for (``keep_vectors``).
+    identification : ModeIdentification or None
+        The solve's identification (frequencies at the carbody's EI), for the discretisation
+        estimate.
     """
 
     nodes: np.ndarray
@@ -527,9 +530,12 @@ class SurfaceModes:
     mesh_size: float
     seconds: float
     vectors: np.ndarray | None = None
+    identification: object = None
 
 
-def surface_modes(carbody, mesh_size: float, n_elastic: int, path="", keep_vectors=False) -> SurfaceModes:
+def surface_modes(
+    carbody, mesh_size: float, n_elastic: int, path="", keep_vectors=False, model=None
+) -> SurfaceModes:
     """The lowest ``n_elastic`` elastic modes of the whole shell (no symmetry: a test measures
     the antisymmetric modes too), solved at :data:`EI_REF` and scaled to the carbody's EI.
 
@@ -543,15 +549,21 @@ def surface_modes(carbody, mesh_size: float, n_elastic: int, path="", keep_vecto
         The file the carbody came from, for messages.
     keep_vectors : bool
         Keep every mode on every DOF (``vectors``), e.g. for a Ritz basis.
+    model : ShellModel, optional
+        The whole shell of exactly this carbody (its EI too) and mesh, assembled already: it is
+        solved instead of a new assembly.
     """
     cb = _described(carbody)
     t0 = time.perf_counter()
-    ref = replace(cb, bending_stiffness_n_m2=EI_REF)
-    shell = shell_carbody(ref, path)
-    check_shell_mesh(shell, mesh_size, False, f"{path}: carbody.modes: ")
-    fe = assemble_shell(shell, mesh_size, half=False)
+    if model is not None:
+        fe, scale = model, 1.0
+    else:
+        ref = replace(cb, bending_stiffness_n_m2=EI_REF)
+        shell = shell_carbody(ref, path)
+        check_shell_mesh(shell, mesh_size, False, f"{path}: carbody.modes: ")
+        fe = assemble_shell(shell, mesh_size, half=False)
+        scale = float(np.sqrt(cb.bending_stiffness_n_m2 / EI_REF))
     sm = solve_shell(fe, n_elastic)
-    scale = float(np.sqrt(cb.bending_stiffness_n_m2 / EI_REF))
     vec = sm.elastic_vectors.reshape(fe.nodes.shape[0], 6, -1)[:, :3, :]
     labels = [lab if lab != "LOCAL" else f"LOCAL-{k + 1}" for k, lab in enumerate(sm.identification.labels)]
     labels = [lab if labels.count(lab) == 1 else f"{lab}-{k + 1}" for k, lab in enumerate(labels)]
@@ -564,4 +576,5 @@ def surface_modes(carbody, mesh_size: float, n_elastic: int, path="", keep_vecto
         float(mesh_size),
         time.perf_counter() - t0,
         sm.solution.vectors if keep_vectors else None,
+        replace(sm.identification, f_hz=sm.identification.f_hz * scale),
     )
