@@ -61,6 +61,7 @@ def solve_free_free(
     solver: str = "auto",
     tol: float = 1e-10,
     rigid=None,
+    dofs_per_node: int = 1,
 ) -> EigenSolution:
     """Lowest modes of an unsupported structure, rigid-body modes included and counted.
 
@@ -88,6 +89,9 @@ def solve_free_free(
         path then runs Lanczos in their M-orthogonal complement (r fewer modes to find) and
         returns them M-orthonormalised at 0 Hz; a further mode below the cut-off (a mechanism)
         is still found and counted. Vectors that K does not annihilate are refused.
+    dofs_per_node : int
+        Node-major DOFs per node: PARDISO then factors in blocks of this size (see
+        :class:`carbody.reduction.solvers.PardisoFactor`).
 
     Returns
     -------
@@ -113,7 +117,7 @@ def solve_free_free(
         sigma = -((2 * np.pi * shift_hz) ** 2)
         K, M = sp.csr_matrix(stiffness), sp.csr_matrix(mass)
         t0 = time.perf_counter()
-        factor = factorize_shifted(K, M, sigma, solver)
+        factor = factorize_shifted(K, M, sigma, solver, block=dofs_per_node)
         seconds["factorisation"] = time.perf_counter() - t0
         # a seeded start vector: ARPACK's own advances with every call in a process, so the
         # same model would give round-off-different modes depending on what was solved before

@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
+import scipy.sparse as sp
 
 from .basis import ModalBasis, merge_stations
 from .budget import check_fits
@@ -67,6 +68,30 @@ def rigid_modes(nodes, symmetric_only: bool = False) -> np.ndarray:
     return np.column_stack(out)
 
 
+def held(K, M, free):
+    """K and M with every DOF outside ``free`` held at zero, on the same DOFs: their rows and
+    columns cleared, K's diagonal there set to the mean free diagonal and M's left zero.
+
+    A held DOF is then decoupled with an infinite eigenvalue, which a shift-invert iteration
+    never finds ((K − σM)⁻¹M is zero on it), so the modes are those of the free DOFs alone
+    while the matrices keep whole 6-DOF node blocks for the factorisation. The diagonal of
+    each held DOF must be in K's pattern (it is wherever an element touches the node)."""
+    K, M = sp.csr_matrix(K), sp.csr_matrix(M)
+    keep = np.zeros(K.shape[0], dtype=bool)
+    keep[free] = True
+    out = []
+    for A in (K, M):
+        rows = np.repeat(np.arange(A.shape[0]), np.diff(A.indptr))
+        data = np.where(keep[rows] & keep[A.indices], A.data, 0.0)
+        out.append((rows, data, A))
+    rows, data, _ = out[0]
+    diag = (rows == K.indices) & ~keep[rows]
+    if np.count_nonzero(diag) != np.count_nonzero(~keep):
+        raise ValueError("a held DOF has no diagonal entry in the stiffness pattern")
+    data[diag] = np.mean(np.abs(K.diagonal()[keep]))
+    return tuple(sp.csr_matrix((d, A.indices, A.indptr), shape=A.shape) for _, d, A in out)
+
+
 def solve_shell(model, n_elastic=20, *, solver="auto") -> ShellModes:
     """Lowest ``n_elastic`` elastic modes of the shell ``model`` and their labels; ``solver`` as
     in :func:`carbody.reduction.modes.solve_free_free`.
@@ -85,16 +110,12 @@ def solve_shell(model, n_elastic=20, *, solver="auto") -> ShellModes:
     t0 = time.perf_counter()
     K, M = model.stiffness, model.mass
     if model.half:
-        K, M = K[model.free][:, model.free], M[model.free][:, model.free]
+        K, M = held(K, M, model.free)
     # the rigid-body modes are known from the nodes: Lanczos looks for the elastic ones only
     R = rigid_modes(model.nodes, symmetric_only=model.half)
-    if model.half:
-        R = R[model.free]
-    sol = solve_free_free(K, M, n_elastic, expected_rigid=3 if model.half else 6, solver=solver, rigid=R)
-    if model.half:
-        full = np.zeros((model.n_dofs, sol.vectors.shape[1]))
-        full[model.free] = sol.vectors
-        sol = replace(sol, vectors=full)
+    sol = solve_free_free(
+        K, M, n_elastic, expected_rigid=3 if model.half else 6, solver=solver, rigid=R, dofs_per_node=6
+    )
     t1 = time.perf_counter()
     ident = identify_modes(
         model.nodes,

@@ -588,3 +588,68 @@ def test_a_rigid_unit_is_read_where_its_mass_is_attached():
     acc = (2 * np.pi * f) ** 2 * np.abs(x)
     np.testing.assert_allclose(got, acc[0], rtol=1e-9)  # the station's motion, reported
     assert np.max(np.abs(acc[1] / acc[0] - 1)) > 1e-3  # not the centre line's
+
+
+def test_the_block_factor_solves_the_same_system_as_the_scalar_one():
+    import scipy.sparse as sp
+
+    from carbody.fem.sections import car_section
+    from carbody.reduction.solvers import PardisoFactor, block_upper, pardiso_available
+
+    if not pardiso_available():
+        pytest.skip("PARDISO is not installed here")
+    m = assemble_shell(
+        ShellCarbody(6.0, car_section(3.0, 3.0, 2.3, 2.0, 0.1), Wall(0.1, 7e10, 0.3), mass=9000.0), 0.75
+    )
+    A = (m.stiffness + 40.0 * m.mass).tocsr()
+    B = block_upper(A, 6)
+    assert B.blocksize == (6, 6)
+    rows = np.repeat(np.arange(B.shape[0] // 6), np.diff(B.indptr))
+    assert np.all(B.indices >= rows)  # the upper block triangle, diagonal blocks whole
+    np.testing.assert_array_equal(sp.triu(B.tocsr()).toarray(), sp.triu(A).toarray())
+    b = np.random.default_rng(5).standard_normal((m.n_dofs, 3))
+    x6 = PardisoFactor(A, block=6).solve(b)
+    x1 = PardisoFactor(A).solve(b)
+    assert np.linalg.norm(A @ x6 - b) < 1e-9 * np.linalg.norm(b)
+    np.testing.assert_allclose(x6, x1, rtol=0, atol=1e-9 * np.abs(x1).max())
+    with pytest.raises(ValueError, match="no blocks of 6"):
+        block_upper(A[:-1, :-1], 6)
+
+
+@pytest.mark.parametrize("half", [False, True])
+def test_the_shell_solved_in_node_blocks_gives_the_scalar_solvers_modes(half):
+    """The shell's solve (PARDISO in 6-DOF node blocks; a half model with its held DOFs kept in
+    the matrices) against the scalar factor on the free DOFs alone: frequencies to 1e-9, modes
+    to MAC 1 − 1e-9."""
+    from carbody.reduction.modes import solve_free_free
+    from carbody.reduction.shell_modes import rigid_modes, solve_shell
+
+    m = assemble_shell(_box((Opening(12.5, 1.0, 0.9, 0.8),)), 0.5, half=half)
+    free = m.free if half else np.arange(m.n_dofs)
+    K, M = m.stiffness[free][:, free], m.mass[free][:, free]
+    R = rigid_modes(m.nodes, symmetric_only=half)[free]
+    ref = solve_free_free(K, M, 10, expected_rigid=3 if half else 6, rigid=R)
+    got = solve_shell(m, 10)
+    np.testing.assert_allclose(got.solution.f_hz, ref.f_hz, rtol=1e-9, atol=1e-12)
+    V = got.elastic_vectors
+    assert np.all(V[np.setdiff1d(np.arange(m.n_dofs), free)] == 0.0)  # held DOFs stay at zero
+    Vr = ref.vectors[:, ref.n_rigid :]
+    mac = (V[free].T @ (M @ Vr)) ** 2 / (
+        np.einsum("ij,ij->j", V[free], M @ V[free])[:, None] * np.einsum("ij,ij->j", Vr, M @ Vr)[None, :]
+    )
+    assert np.min(np.diag(mac)) > 1 - 1e-9
+
+
+def test_held_dofs_need_their_diagonal_in_the_pattern():
+    import scipy.sparse as sp
+
+    from carbody.reduction.shell_modes import held
+
+    dense = np.array([[2.0, -1.0, 0.0], [-1.0, 2.0, -1.0], [0.0, -1.0, 4.0]])
+    Kh, Mh = held(sp.csr_matrix(dense), sp.identity(3, format="csr"), np.array([0, 1]))
+    # the held DOF 2: decoupled, K's diagonal the free mean (2), no mass
+    np.testing.assert_array_equal(Kh.toarray(), [[2.0, -1.0, 0.0], [-1.0, 2.0, 0.0], [0.0, 0.0, 2.0]])
+    np.testing.assert_array_equal(Mh.toarray(), np.diag([1.0, 1.0, 0.0]))
+    no_diagonal = sp.csr_matrix(np.array([[2.0, -1.0, 0.0], [-1.0, 2.0, 0.0], [0.0, 0.0, 0.0]]))
+    with pytest.raises(ValueError, match="no diagonal entry"):
+        held(no_diagonal, sp.identity(3, format="csr"), np.array([0, 1]))
