@@ -25,25 +25,31 @@ from carbody.fem.shell import ShellCarbody, Wall, assemble_shell
 from carbody.fem.sections import box_section
 from carbody.reduction.shell_modes import shell_memory_bytes, solve_shell
 t_start = time.perf_counter()
-h, half = {h}, {half}
-cb = ShellCarbody(25.0, box_section(3.0, 3.5, 0.12), Wall(0.12, 2.04e9, 0.3, 10.0), mass=36000.0)
+h, half, carbody, blocks = {h}, {half}, {carbody!r}, {blocks}
+if carbody == "box":
+    cb = ShellCarbody(25.0, box_section(3.0, 3.5, 0.12), Wall(0.12, 2.04e9, 0.3, 10.0), mass=36000.0)
+else:  # a shipped vehicle's shell
+    from carbody.build.carbody_models import shell_carbody
+    from carbody.build.vehicle_file import read_vehicle_file
+    cb = shell_carbody(read_vehicle_file(carbody)[1])
 t0 = time.perf_counter(); m = assemble_shell(cb, h, half=half); ta = time.perf_counter() - t0
 estimate = shell_memory_bytes(m.n_solved) / 1e9
-sm = solve_shell(m, 10 if half else 20)
+sm = solve_shell(m, 10 if half else 20, node_blocks=blocks)
 k = sm.identification.vert_bend_1
-print(json.dumps({{"mesh_size_m": h, "half": half, "dofs": m.n_solved, "assembly_s": ta, **{{k + "_s": v for k, v in sm.timings.items()}},
+print(json.dumps({{"carbody": carbody, "node_blocks": blocks, "mesh_size_m": h, "half": half, "dofs": m.n_solved, "assembly_s": ta, **{{k + "_s": v for k, v in sm.timings.items()}},
     "total_s": time.perf_counter() - t_start,
     "peak_rss_gb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e6, "estimate_gb": estimate,
     "vert_bend_1_hz": float(sm.identification.f_hz[k])}}))
 """
 
 MESH_SIZES = (0.5, 0.3, 0.18, 0.125, 0.09)
+#: The shipped carbody with windows, doors and cant rails, beside the box at the finest mesh.
+SHIPPED = "shell_with_openings"
 
 
-def _one(h, half):
-    out = subprocess.run(
-        [sys.executable, "-c", RUN.format(h=h, half=half)], capture_output=True, text=True, check=True
-    )
+def _one(h, half, carbody="box", blocks=True):
+    code = RUN.format(h=h, half=half, carbody=carbody, blocks=blocks)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
@@ -87,6 +93,10 @@ def _plot(rows, path):
 
 def run() -> dict:
     rows = [_one(h, half) for h in MESH_SIZES for half in (False, True)]
+    h = MESH_SIZES[-1]
+    # the alternative in the same run: the factor DOF by DOF (as before node blocks)
+    scalar = [_one(h, False, blocks=False), _one(h, True, blocks=False)]
+    shipped = [_one(h, False, SHIPPED), _one(h, False, SHIPPED, blocks=False)]
     full = [r for r in rows if not r["half"]]
     half = [r for r in rows if r["half"]]
     Path("out/benchmarks").mkdir(parents=True, exist_ok=True)
@@ -110,19 +120,30 @@ def run() -> dict:
             "vert_bend_1_difference": abs(big_half["vert_bend_1_hz"] / big_full["vert_bend_1_hz"] - 1),
         },
         "memory_estimate": {
-            "largest_error": max(abs(r["estimate_gb"] / r["peak_rss_gb"] - 1) for r in rows),
-            "met": all(abs(r["estimate_gb"] / r["peak_rss_gb"] - 1) <= 0.15 for r in rows),
+            "largest_error": max(abs(r["estimate_gb"] / r["peak_rss_gb"] - 1) for r in rows + shipped[:1]),
+            "met": all(abs(r["estimate_gb"] / r["peak_rss_gb"] - 1) <= 0.15 for r in rows + shipped[:1]),
+        },
+        "scalar_factor": scalar,
+        "shipped": shipped,
+        "node_blocks_speedup": {
+            "box_full": scalar[0]["total_s"] / big_full["total_s"],
+            "box_half": scalar[1]["total_s"] / big_half["total_s"],
+            "shipped_full": shipped[1]["total_s"] / shipped[0]["total_s"],
         },
     }
 
 
 def report(results: dict) -> str:
     lines = [
-        "shell scale (box; each size a fresh process): h [m], DOFs, assembly / factorisation / eigen / identification / total [s], peak GB"
+        "shell scale (box unless named; each size a fresh process; PARDISO in 6-DOF node blocks unless 'DOF by DOF'): "
+        "h [m], DOFs, assembly / factorisation / eigen / identification / total [s], peak GB"
     ]
-    for r in results["rows"]:
+    for r in results["rows"] + results["scalar_factor"] + results["shipped"]:
+        name = ("" if r["carbody"] == "box" else r["carbody"] + " ") + (
+            "" if r["node_blocks"] else "DOF by DOF "
+        )
         lines.append(
-            f"  {'half' if r['half'] else 'full'} {r['mesh_size_m']:.3f} {r['dofs']:>9,}  {r['assembly_s']:6.1f} {r['factorisation_s']:6.1f} "
+            f"  {name}{'half' if r['half'] else 'full'} {r['mesh_size_m']:.3f} {r['dofs']:>9,}  {r['assembly_s']:6.1f} {r['factorisation_s']:6.1f} "
             f"{r['eigen_s']:6.1f} {r['identification_s']:5.2f} {r['total_s']:6.1f}  {r['peak_rss_gb']:.2f} "
             f"(estimated {r['estimate_gb']:.2f}, {100 * (r['estimate_gb'] / r['peak_rss_gb'] - 1):+.0f} %)"
         )
@@ -138,6 +159,12 @@ def report(results: dict) -> str:
         + f"); half {f['half_dofs']:,} DOFs {f['half_s']:.1f} s (target < 10 s: met {f['half_met']}"
         + ("" if f["half_met"] else "  <-- MISSED")
         + f"); VERT-BEND-1 half vs full {f['vert_bend_1_difference']:.1e}; plot out/benchmarks/shell_scale.png"
+    )
+    b = results["node_blocks_speedup"]
+    lines.append(
+        "  node blocks against DOF by DOF, whole run: box full {:.2f}x, box half {:.2f}x, {} full {:.2f}x".format(
+            b["box_full"], b["box_half"], SHIPPED, b["shipped_full"]
+        )
     )
     m = results["memory_estimate"]
     lines.append(

@@ -31,10 +31,10 @@ class ShellModes:
 
 #: Peak memory of a shell's assembly and modal solution, bytes = BASE + PER_DOF · DOFs (the DOFs
 #: solved), fitted to the peaks ``python -m benchmarks shell_scale`` measures with PARDISO (box
-#: carbody, full model 20 modes, half model 10; each size a fresh process): 0.18 GB at 16k DOFs,
-#: 0.25 at 32k, 0.52 at 89k, 1.28 at 254k, 2.52 at 488k (half), 4.89 at 976k; the estimate is
-#: within +5 % / −3 % of each. SuperLU's factor takes about 4 times PARDISO's (1.6 GB against
-#: 0.48 GB at 85k).
+#: carbody, full model 20 modes, half model 10; each size a fresh process): 0.17 GB at 16k DOFs,
+#: 0.24 at 32k, 0.49 at 89k, 1.29 at 254k, 2.47 at 488k (half), 5.08 at 976k, and the shipped
+#: carbody with openings 4.93 at 951k; the estimate is within +9 % / −5 % of each. SuperLU's
+#: factor takes about 4 times PARDISO's (1.6 GB against 0.48 GB at 85k).
 SHELL_MEMORY_BASE = 0.1e9
 SHELL_MEMORY_PER_DOF = {"pardiso": 4.85e3, "superlu": 2.0e4}
 
@@ -92,9 +92,10 @@ def held(K, M, free):
     return tuple(sp.csr_matrix((d, A.indices, A.indptr), shape=A.shape) for _, d, A in out)
 
 
-def solve_shell(model, n_elastic=20, *, solver="auto") -> ShellModes:
+def solve_shell(model, n_elastic=20, *, solver="auto", node_blocks=True) -> ShellModes:
     """Lowest ``n_elastic`` elastic modes of the shell ``model`` and their labels; ``solver`` as
-    in :func:`carbody.reduction.modes.solve_free_free`.
+    in :func:`carbody.reduction.modes.solve_free_free`; ``node_blocks``: PARDISO factors in
+    6-DOF node blocks (False: DOF by DOF, the same modes; a reference for tests and benchmarks).
 
     The full model must show exactly 6 rigid modes; a half model (``model.free`` set: the
     symmetry conditions on y = 0) exactly 3 (x and z translation, pitch), and its vectors are
@@ -114,7 +115,13 @@ def solve_shell(model, n_elastic=20, *, solver="auto") -> ShellModes:
     # the rigid-body modes are known from the nodes: Lanczos looks for the elastic ones only
     R = rigid_modes(model.nodes, symmetric_only=model.half)
     sol = solve_free_free(
-        K, M, n_elastic, expected_rigid=3 if model.half else 6, solver=solver, rigid=R, dofs_per_node=6
+        K,
+        M,
+        n_elastic,
+        expected_rigid=3 if model.half else 6,
+        solver=solver,
+        rigid=R,
+        dofs_per_node=6 if node_blocks else 1,
     )
     t1 = time.perf_counter()
     ident = identify_modes(

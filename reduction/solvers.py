@@ -76,10 +76,12 @@ class PardisoFactor:
         its upper block triangle as :func:`block_upper` gives it.
     block : int
         Unknowns per node: above 1, PARDISO is given the matrix in blocks of this size (BSR),
-        and orders the node graph instead of the DOF graph. Shell, 6 DOFs per node, 976k DOFs,
-        2 cores: analysis 0.4 s instead of 6.6 s, numerical factorisation 11.4 s as before,
-        the factor's memory the same (3.1 GB against 2.9 GB); a single solve 0.22 s against
-        0.18 s, 32 at once 0.083 s per vector against 0.087 s.
+        and orders the node graph instead of the DOF graph. Box shell, 976k DOFs, 2 cores:
+        analysis 0.4 s instead of 6.6 s, numerical factorisation 11.4 s as before, the factor's
+        memory about the same (3.1 GB against 2.9 GB), a single solve 0.22 s against 0.18 s
+        (the box's flat panels leave zeros inside the blocks that the DOF-by-DOF factor skips);
+        the shipped carbody with openings and cant rails, 951k DOFs: factorisation 9.6 s
+        against 18.7 s, the whole solve 1.18× faster.
     """
 
     name = "pardiso"

@@ -631,6 +631,8 @@ def test_the_shell_solved_in_node_blocks_gives_the_scalar_solvers_modes(half):
     ref = solve_free_free(K, M, 10, expected_rigid=3 if half else 6, rigid=R)
     got = solve_shell(m, 10)
     np.testing.assert_allclose(got.solution.f_hz, ref.f_hz, rtol=1e-9, atol=1e-12)
+    scalar = solve_shell(m, 10, node_blocks=False)  # the held DOFs, factored DOF by DOF
+    np.testing.assert_allclose(scalar.solution.f_hz, ref.f_hz, rtol=1e-9, atol=1e-12)
     V = got.elastic_vectors
     assert np.all(V[np.setdiff1d(np.arange(m.n_dofs), free)] == 0.0)  # held DOFs stay at zero
     Vr = ref.vectors[:, ref.n_rigid :]
