@@ -4,6 +4,7 @@ keeps it in one."""
 import os
 import sys
 
+import numpy as np
 import pytest
 
 from carbody.reports.output import write_figures
@@ -65,3 +66,39 @@ def test_the_lanczos_iteration_limits_openblas_and_leaves_pardiso_its_threads():
         expected = 1 if i["internal_api"] == "openblas" else before[i["filepath"]]
         assert i["num_threads"] == expected, i
     assert {i["filepath"]: i["num_threads"] for i in threadpool_info()} == before  # restored
+
+
+def test_work_beside_runs_in_another_process_and_brings_back_its_result_or_its_error(monkeypatch):
+    import os
+
+    from carbody.analyses.executors import beside
+
+    data = np.arange(5.0)
+    with beside(lambda: (os.getpid(), data.sum())) as other:
+        here = os.getpid()
+        pid, total = other()
+    assert total == 10.0 and pid != here  # forked: it saw the caller's data
+
+    def broken():
+        raise ValueError("no such mode")
+
+    with pytest.raises(ValueError, match="no such mode"), beside(broken) as other:
+        other()
+    monkeypatch.setenv("CARBODY_PARALLEL", "0")
+    with beside(os.getpid) as other:
+        assert other() == os.getpid()  # one process asked for: the work runs here
+
+
+def test_the_paper_split_over_two_processes_gives_the_numbers_of_one(tmp_path, monkeypatch):
+    import json
+
+    from carbody.cli import main
+
+    assert main(["paper", "--out", str(tmp_path / "two"), "--quiet"]) == 0
+    monkeypatch.setenv("CARBODY_PARALLEL", "0")
+    assert main(["paper", "--out", str(tmp_path / "one"), "--quiet"]) == 0
+    two, one = (json.loads((tmp_path / d / "summary.json").read_text()) for d in ("two", "one"))
+    assert two == one
+    assert sorted(p.name for p in (tmp_path / "two").iterdir()) == sorted(
+        p.name for p in (tmp_path / "one").iterdir()
+    )

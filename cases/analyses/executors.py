@@ -46,6 +46,14 @@ def _blas_one_thread() -> None:
     threadpool_limits(1)
 
 
+def _stoppable():
+    """Initializer: a forked worker inherits the command's handler, which turns SIGTERM into an
+    exception; a worker told to stop, stops."""
+    import signal
+
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
 def _noop(x):
     return x
 
@@ -114,3 +122,52 @@ def make_executor(kind: str = "local", workers: int | None = None, scheduler: st
             client.close()
             if cluster is not None:
                 cluster.close()
+
+
+_BESIDE: dict = {}  # the work a forked process picks up (closures cannot be sent to a process)
+
+
+def _run_beside(key):
+    return _BESIDE[key]()
+
+
+@contextlib.contextmanager
+def beside(work):
+    """Run ``work()`` in a forked process while the ``with`` body runs here.
+
+    Yields a function that returns ``work``'s result (waiting for it) or raises its error. On
+    one core, elsewhere than Linux or with ``CARBODY_PARALLEL=0``, ``work`` runs here instead,
+    when the result is asked for. The forked process keeps this one's BLAS threads: a numerical
+    optimum found with another thread count differs in its eighth digit (the three-element H∞
+    design: 4e-8), and the results must not depend on where they were computed. The small
+    kernels that would fight over the cores run on one thread anyway
+    (:func:`carbody.coupling.threads.single_threaded`).
+
+    Examples
+    --------
+    >>> with beside(lambda: sum(range(10))) as other:
+    ...     mine = sum(range(5))
+    ...     total = mine + other()
+    >>> total
+    55
+    """
+    from carbody.conventions import worker_processes
+
+    if worker_processes() < 2:
+        yield work
+        return
+    key = id(work)
+    _BESIDE[key] = work
+    ex = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("fork"), initializer=_stoppable)
+    try:
+        future = ex.submit(_run_beside, key)  # forks now: the child holds ``work``
+    finally:
+        _BESIDE.pop(key, None)
+    try:
+        yield future.result
+    except BaseException:  # interrupted or failed here: the other process stops too
+        for proc in list(getattr(ex, "_processes", {}).values()):
+            proc.terminate()
+        ex.shutdown(wait=False, cancel_futures=True)
+        raise
+    ex.shutdown(wait=True)

@@ -15,6 +15,7 @@ from tqdm import tqdm
 
 from carbody.analyses import absorber_tables as absorber
 from carbody.analyses import model_study
+from carbody.analyses.executors import beside
 from carbody.build.vehicle_file import VehicleCase, describe_carbody_model, load_vehicle, speed_m_s
 from carbody.conventions import F_HZ, FORMAT_VERSION, PEAK_BAND_HZ
 from carbody.coupling import (
@@ -30,6 +31,7 @@ from carbody.coupling.absorber import tuning as D
 from carbody.coupling.model.vehicle import kmh_to_m_s
 from carbody.coupling.ride.sweep import ride_sweep
 from carbody.coupling.ride.track import track_spectrum
+from carbody.reduction.io import atomic_write
 from carbody.reports import plots, report
 from carbody.reports.output import write_figures, write_frf_csv, write_json, write_text
 
@@ -102,31 +104,47 @@ class AbsorberResults:
     frf_schemes: dict  # FRFs at the speed: original and closed-form mounts
 
 
-def absorber_results(v, eq_name: str, speed: float) -> AbsorberResults:
-    """Every absorber result of the paper for vehicle ``v`` and unit ``eq_name`` at ``speed`` [m/s]."""
-    mr = D.mass_ratio(v, eq_name)
-    t3 = absorber.table3(v, eq_name, speed, F_HZ)
-    designs = {
-        "kelvin_voigt_den_hartog": dva.den_hartog(mr.mu_e),
-        "kelvin_voigt_hinf": dva.kelvin_voigt_hinf(mr.mu_e),
-        "three_element_fixed_point": dva.three_element_fixed_point(mr.mu_e),
-        "three_element_hinf": dva.three_element_hinf(mr.mu_e),
+def absorber_sweeps(v, eq_name: str, speed: float) -> dict:
+    """The absorber results that do not need Table 3: Fig. 5's k_b sweep, Fig. 14's mass sweep,
+    Fig. 11's optima over the mass ratio and the single-mode designs at the case's μ_e."""
+    mu = D.mass_ratio(v, eq_name).mu_e
+    return {
+        "kb": absorber.kb_sweep(v, eq_name, speed, F_HZ),
+        "mass": absorber.mass_sweep(v, eq_name, speed, F_HZ),
+        "optimum": absorber.optimum_vs_mass_ratio(),
+        "designs": {
+            "kelvin_voigt_den_hartog": dva.den_hartog(mu),
+            "kelvin_voigt_hinf": dva.kelvin_voigt_hinf(mu),
+            "three_element_fixed_point": dva.three_element_fixed_point(mu),
+            "three_element_hinf": dva.three_element_hinf(mu),
+        },
     }
-    frf_schemes = {
+
+
+def scheme_frfs(v, eq_name: str, t3, speed: float) -> dict:
+    """Figs 12–13: the FRFs at ``speed`` [m/s] of the original mount and Table 3's closed-form
+    mounts."""
+    return {
         key: frequency_response(
             assemble(v.with_mount(t3.schemes[key]["mount"], eq_name)), F_HZ, equipment=True, speed_m_s=speed
         )
         for key in ("original", "kelvin_voigt", "three_element")
     }
+
+
+def absorber_results(
+    v, eq_name: str, speed: float, *, table3=None, sweeps=None, schemes=None
+) -> AbsorberResults:
+    """Every absorber result of the paper for vehicle ``v`` and unit ``eq_name`` at ``speed`` [m/s];
+    ``table3``, ``sweeps`` (:func:`absorber_sweeps`) and ``schemes`` (:func:`scheme_frfs`): those
+    results, if computed already."""
+    t3 = table3 or absorber.table3(v, eq_name, speed, F_HZ)
     return AbsorberResults(
-        mass_ratio=mr,
+        mass_ratio=D.mass_ratio(v, eq_name),
         hinf=absorber.hinf_table(),
         table3=t3,
-        kb=absorber.kb_sweep(v, eq_name, speed, F_HZ),
-        mass=absorber.mass_sweep(v, eq_name, speed, F_HZ),
-        optimum=absorber.optimum_vs_mass_ratio(),
-        designs=designs,
-        frf_schemes=frf_schemes,
+        **(sweeps or absorber_sweeps(v, eq_name, speed)),
+        frf_schemes=schemes or scheme_frfs(v, eq_name, t3, speed),
     )
 
 
@@ -266,31 +284,29 @@ def _summary(default, cases, figs2, frfs, ab: AbsorberResults, sweep, filt) -> P
     )
 
 
-def _rubber(v, eq_name: str, ab: AbsorberResults, speed: float) -> dict:
+def _rubber(v, eq_name: str, t3, speed: float) -> dict:
     """Table 3's closed-form designs built in the shipped rubber compound (by their static
     stiffness), beside the rubber sized for the least bending-band peak."""
     from carbody.analyses.rubber_design import SHIPPED_RUBBER_CASE, designs_in_rubber
 
     rubber = load_vehicle(SHIPPED_RUBBER_CASE).vehicle.equipment[0].mount
-    designs = {k: ab.table3.schemes[k]["mount"] for k in ("kelvin_voigt", "three_element")}
+    designs = {k: t3.schemes[k]["mount"] for k in ("kelvin_voigt", "three_element")}
     return {
         "compound": {"case": SHIPPED_RUBBER_CASE, **rubber.values(v.unit(eq_name).n_mounts)},
         "rows": designs_in_rubber(v, eq_name, designs, rubber, speed, F_HZ),
     }
 
 
-def _figures(default, figs2, ab: AbsorberResults, sweep, model_frfs, filt) -> dict:
-    """``{file name: draw(path)}`` of every figure of the report."""
+def _theory_figures(default, figs2, sweeps: dict, model_frfs) -> dict:
+    """``{file name: draw(path)}`` of the figures that need no Table 3 (single-mode theory,
+    the sweeps of :func:`absorber_sweeps`, the carbody models)."""
     speed_kmh = default.paper.speed_kmh
-    eq_name = default.vehicle.equipment[0].name
-    mu = ab.mass_ratio.mu_e
-    d = ab.designs
+    mu = D.mass_ratio(default.vehicle, default.vehicle.equipment[0].name).mu_e
+    d = sweeps["designs"]
     fp = d["three_element_fixed_point"]
-    track = sweep.settings["spectrum"]
     return {
         "fig2.png": lambda p: plots.fig2(figs2[default.name], p, title=default.description),
-        "fig4.png": lambda p: plots.fig4(ab.table3.schemes["three_element"]["mount"], p),
-        "fig5.png": lambda p: plots.fig5(ab.kb, p, speed_kmh),
+        "fig5.png": lambda p: plots.fig5(sweeps["kb"], p, speed_kmh),
         "fig7.png": lambda p: plots.fixed_point_curves(
             mu, fp.gamma, fp.alpha, p, f"Fig. 7 — fixed points P, Q, R at the optimal tuning (μ_e = {mu:.4f})"
         ),
@@ -321,15 +337,25 @@ def _figures(default, figs2, ab: AbsorberResults, sweep, model_frfs, filt) -> di
             p,
             f"Fig. 10 — Kelvin–Voigt vs three-element at equal μ_e = {mu:.4f} and position",
         ),
-        "fig11.png": lambda p: plots.fig11(ab.optimum, p),
-        "fig12.png": lambda p: plots.schemes_at_speed(
-            ab.frf_schemes, "carbody_centre", p, speed_kmh, "Fig. 12 — carbody centre", filt
+        "fig11.png": lambda p: plots.fig11(sweeps["optimum"], p),
+        "fig14.png": lambda p: plots.fig14(
+            absorber.hinf_table(), sweeps["optimum"], sweeps["mass"], p, speed_kmh
         ),
-        "fig13.png": lambda p: plots.schemes_at_speed(
-            ab.frf_schemes, eq_name, p, speed_kmh, "Fig. 13 — equipment"
-        ),
-        "fig14.png": lambda p: plots.fig14(ab.hinf, ab.optimum, ab.mass, p, speed_kmh),
         "carbody_models.png": lambda p: plots.compare_frf(model_frfs, p, speed_kmh, default.name),
+    }
+
+
+def _vehicle_figures(default, t3, schemes: dict, sweep, filt) -> dict:
+    """``{file name: draw(path)}`` of the figures of Table 3's mounts on the vehicle."""
+    speed_kmh = default.paper.speed_kmh
+    eq_name = default.vehicle.equipment[0].name
+    track = sweep.settings["spectrum"]
+    return {
+        "fig4.png": lambda p: plots.fig4(t3.schemes["three_element"]["mount"], p),
+        "fig12.png": lambda p: plots.schemes_at_speed(
+            schemes, "carbody_centre", p, speed_kmh, "Fig. 12 — carbody centre", filt
+        ),
+        "fig13.png": lambda p: plots.schemes_at_speed(schemes, eq_name, p, speed_kmh, "Fig. 13 — equipment"),
         "fig16.png": lambda p: plots.ride(
             sweep,
             "rms",
@@ -378,23 +404,39 @@ def reproduce(
     speed_kmh = default.paper.speed_kmh
     V = speed_m_s(speed_kmh)
     filt = filter_frequencies(V, v.bogie_half_distance, v.half_wheelbase)
-    ab = absorber_results(v, eq_name, V)
-    done("absorber")
-    sweep = ride_over_speed(v, ab.table3, eq_name)
-    done("ride")
-    summary = _summary(default, cases, figs2, frfs, ab, sweep, filt)
-    summary.rubber = _rubber(v, eq_name, ab, V)
-    # the carbody model behind it: the three FE models side by side, and the mode count
-    summary.carbody_models, model_frfs = model_study.models_side_by_side(default, speed_kmh)
-    done("carbody models")
-    summary.mode_count = {
-        src: model_study.mode_count(default, src, speed_kmh) for src in model_study.MODE_COUNT_MODELS
-    }
-    done("mode count")
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    write_figures(out, _figures(default, figs2, ab, sweep, model_frfs, filt))
+
+    def other_half():  # what needs no Table 3, computed and drawn in a process beside this one
+        models = model_study.models_side_by_side(default, speed_kmh)
+        count = {
+            src: model_study.mode_count(default, src, speed_kmh) for src in model_study.MODE_COUNT_MODELS
+        }
+        sweeps = absorber_sweeps(v, eq_name, V)
+        for name, draw in _theory_figures(default, figs2, sweeps, models[1]).items():
+            atomic_write(out / name, draw)
+        return models[0], count, sweeps
+
+    # the H∞ table first, here: a cold cache computes it on two processes of its own
+    absorber.hinf_table()
+    with beside(other_half) as others:
+        t3 = absorber.table3(v, eq_name, V, F_HZ)
+        sweep = ride_over_speed(v, t3, eq_name)
+        done("ride")
+        rubber = _rubber(v, eq_name, t3, V)
+        schemes = scheme_frfs(v, eq_name, t3, V)
+        write_figures(out, _vehicle_figures(default, t3, schemes, sweep, filt))
+        carbody_models, mode_count, sweeps = others()
+    ab = absorber_results(v, eq_name, V, table3=t3, sweeps=sweeps, schemes=schemes)
+    done("absorber")
+    summary = _summary(default, cases, figs2, frfs, ab, sweep, filt)
+    summary.rubber = rubber
+    summary.carbody_models = carbody_models
+    done("carbody models")
+    summary.mode_count = mode_count
+    done("mode count")
+
     write_frf_csv(out / f"frf_{speed_kmh:g}kmh.csv", frfs[default.name], ["carbody_centre", eq_name])
     write_json(out / "summary.json", summary.to_json())
     write_text(out / "report.md", summary.to_markdown(cases))

@@ -179,6 +179,10 @@ class TimeSolver:
         self._acc_A = acc_rows @ A
         self._acc_B0 = acc_rows @ B0
         self._acc_B1 = acc_rows @ B1
+        # the outputs straight from the modal states: the state record itself (n states × n_t)
+        # is never formed, only the few outputs (a 30-state model, 3 outputs: a tenth the work)
+        self._acc_up, self._acc_real = self._acc_A @ self._V_up, self._acc_A @ self._V_real
+        self._disp_up, self._disp_real = self._disp @ self._V_up, self._disp @ self._V_real
 
     @single_threaded
     def run(self, u: np.ndarray, *, method: str = "modal") -> TimeResponse:
@@ -203,18 +207,20 @@ class TimeSolver:
                 eta_up[i, 1:] = lfilter([1.0], [1.0, -p], g_up[i])
             for i, p in enumerate(self._pole_real):
                 eta_real[i, 1:] = lfilter([1.0], [1.0, -p], g_real[i])
-            s = (self._V_up @ eta_up).real + self._V_real @ eta_real
+            acc = (self._acc_up @ eta_up).real + self._acc_real @ eta_real
+            disp = (self._disp_up @ eta_up).real + self._disp_real @ eta_real
         elif method == "loop":
             s = np.zeros((self.Phi.shape[0], nt))
             for k in range(nt - 1):
                 s[:, k + 1] = self.Phi @ s[:, k] + self.Gamma_a @ u[:, k] + self.Gamma_b @ u[:, k + 1]
+            acc, disp = self._acc_A @ s, self._disp @ s
         else:
             raise ValueError(f"method must be 'modal' or 'loop', got {method!r}")
         # u̇ of the FOH input: the mean of the slopes either side of each sample
         du = np.gradient(u, self.dt, axis=1)
-        acc = self._acc_A @ s + self._acc_B0 @ u + self._acc_B1 @ du
+        acc = acc + self._acc_B0 @ u + self._acc_B1 @ du
         t = np.arange(nt) * self.dt
-        return TimeResponse(t, self.names, acc, self._disp @ s)
+        return TimeResponse(t, self.names, acc, disp)
 
 
 def simulate(
