@@ -297,7 +297,7 @@ def _rubber(v, eq_name: str, t3, speed: float) -> dict:
     }
 
 
-def _theory_figures(default, figs2, sweeps: dict, model_frfs) -> dict:
+def _theory_figures(default, sweeps: dict, model_frfs) -> dict:
     """``{file name: draw(path)}`` of the figures that need no Table 3 (single-mode theory,
     the sweeps of :func:`absorber_sweeps`, the carbody models)."""
     speed_kmh = default.paper.speed_kmh
@@ -305,7 +305,6 @@ def _theory_figures(default, figs2, sweeps: dict, model_frfs) -> dict:
     d = sweeps["designs"]
     fp = d["three_element_fixed_point"]
     return {
-        "fig2.png": lambda p: plots.fig2(figs2[default.name], p, title=default.description),
         "fig5.png": lambda p: plots.fig5(sweeps["kb"], p, speed_kmh),
         "fig7.png": lambda p: plots.fixed_point_curves(
             mu, fp.gamma, fp.alpha, p, f"Fig. 7 — fixed points P, Q, R at the optimal tuning (μ_e = {mu:.4f})"
@@ -345,12 +344,13 @@ def _theory_figures(default, figs2, sweeps: dict, model_frfs) -> dict:
     }
 
 
-def _vehicle_figures(default, t3, schemes: dict, sweep, filt) -> dict:
-    """``{file name: draw(path)}`` of the figures of Table 3's mounts on the vehicle."""
+def _vehicle_figures(default, figs2, t3, schemes: dict, sweep, filt) -> dict:
+    """``{file name: draw(path)}`` of the figures of the vehicle: Fig. 2 and Table 3's mounts."""
     speed_kmh = default.paper.speed_kmh
     eq_name = default.vehicle.equipment[0].name
     track = sweep.settings["spectrum"]
     return {
+        "fig2.png": lambda p: plots.fig2(figs2[default.name], p, title=default.description),
         "fig4.png": lambda p: plots.fig4(t3.schemes["three_element"]["mount"], p),
         "fig12.png": lambda p: plots.schemes_at_speed(
             schemes, "carbody_centre", p, speed_kmh, "Fig. 12 — carbody centre", filt
@@ -414,19 +414,20 @@ def reproduce(
             src: model_study.mode_count(default, src, speed_kmh) for src in model_study.MODE_COUNT_MODELS
         }
         sweeps = absorber_sweeps(v, eq_name, V)
-        for name, draw in _theory_figures(default, figs2, sweeps, models[1]).items():
+        for name, draw in _theory_figures(default, sweeps, models[1]).items():
             atomic_write(out / name, draw)
         return models[0], count, sweeps
 
-    # the H∞ table first, here: a cold cache computes it on two processes of its own
-    absorber.hinf_table()
     with beside(other_half) as others:
+        # the H∞ table first (a cold cache computes it, on two processes of its own, while the
+        # other half solves the carbody models; that half needs the table last, for Fig. 14)
+        absorber.hinf_table()
         t3 = absorber.table3(v, eq_name, V, F_HZ)
         sweep = ride_over_speed(v, t3, eq_name)
         done("ride")
         rubber = _rubber(v, eq_name, t3, V)
         schemes = scheme_frfs(v, eq_name, t3, V)
-        write_figures(out, _vehicle_figures(default, t3, schemes, sweep, filt))
+        write_figures(out, _vehicle_figures(default, figs2, t3, schemes, sweep, filt))
         carbody_models, mode_count, sweeps = others()
     ab = absorber_results(v, eq_name, V, table3=t3, sweeps=sweeps, schemes=schemes)
     done("absorber")
