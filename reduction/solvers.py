@@ -96,22 +96,22 @@ class PardisoFactor:
         if block > 1:
             up = A if upper else block_upper(A, block)
             self._n_eq = self.n // block
-            # one-based BSR: PARDISO reads each block column-major
-            self._data = np.ascontiguousarray(up.data.transpose(0, 2, 1), dtype=np.float64)
-            iparm[36] = block
+            iparm[36] = block  # BSR; zero-based, so PARDISO reads each block row-major, as SciPy stores it
         else:
             up = A if upper else _upper(A)
             self._n_eq = self.n
-            self._data = np.ascontiguousarray(up.data, dtype=np.float64)
-        self._ia = (up.indptr + 1).astype(np.int32)
-        self._ja = (up.indices + 1).astype(np.int32)
+        # zero-based indices: SciPy's arrays are handed over as they are, not copied (a
+        # million-DOF shell's upper block triangle is 0.4 GB, held beside the factor)
+        self._data = np.ascontiguousarray(up.data, dtype=np.float64)
+        self._ia = np.ascontiguousarray(up.indptr, dtype=np.int32)
+        self._ja = np.ascontiguousarray(up.indices, dtype=np.int32)
         iparm[0] = 1  # iparm supplied
         iparm[1] = (
             3  # METIS nested-dissection ordering, its parallel version (the analysis: −20 % at 350k DOFs)
         )
         iparm[7] = 0  # no iterative refinement steps
         iparm[9] = 8  # pivot perturbation 1e-8
-        iparm[34] = 0  # one-based indices
+        iparm[34] = 1  # zero-based indices
         self._call(12, np.zeros((self.n, 1)))
 
     def _call(self, phase, b):
@@ -224,8 +224,9 @@ def factorize_shifted(K, M, sigma: float, method: str = "auto", block: int = 1):
     if method == "superlu" or (method == "auto" and not pardiso_available()):
         return SuperLUFactor(sp.csr_matrix(K) - sigma * sp.csr_matrix(M))
     if block > 1 and _pardiso_probe()[1]:
-        up = block_upper(sp.csr_matrix(K) - sigma * sp.csr_matrix(M), block)
-        return PardisoFactor(up, upper=True, block=block)
+        return PardisoFactor(
+            block_upper(sp.csr_matrix(K) - sigma * sp.csr_matrix(M), block), upper=True, block=block
+        )
     up = sp.triu(K, format="csr") - sigma * sp.triu(M, format="csr")
     up.sort_indices()
     return PardisoFactor(up, upper=True) if _pardiso_probe()[1] else PardisoPublicFactor(up, upper=True)
