@@ -260,3 +260,25 @@ def test_the_hinf_table_is_kept_between_runs_and_a_damaged_entry_is_computed_aga
         assert T.hinf_table(mus) == fresh
     assert T.hinf_table((0.05,)) == fresh[:1]  # other μ values: another entry
     assert len(list((tmp_path / "theory").glob("hinf_table_*.json"))) == 2
+
+
+def test_the_position_sweep_moves_a_unit_to_the_stations_of_a_basis_known_only_there(set_a):
+    from carbody.analyses.absorber_tables import position_sweep
+
+    v = set_a.vehicle
+    eq = v.equipment[0].name
+    with_slopes = position_sweep(v, eq)
+    assert [r["xi_m"] for r in with_slopes] == [0.0, 2.0, 4.0, 6.0, 8.0, 10.0]
+    # a shell's or a modal file's basis: values at its stations only (coarse ones here)
+    basis = v.carbody.modes
+    grid = np.linspace(-basis.length / 2, basis.length / 2, 10)  # 2.78 m apart
+    stations = np.unique(np.concatenate([grid, list(basis.points.values())]))
+    coarse = replace(basis, xi=stations, shapes=basis.at(stations), slopes=None, point_values={})
+    v_coarse = replace(v, carbody=replace(v.carbody, modes=coarse))
+    rows = position_sweep(v_coarse, eq)
+    used = [r["xi_m"] for r in rows]
+    assert len(used) == len(set(used)) and set(used) <= set(stations.tolist())
+    assert used[:3] == pytest.approx([0.0, grid[5], grid[6]])  # the stations nearest to 0, 2 and 4 m
+    for r in rows:  # each row is the unit at the station it names
+        phi = coarse.scaled_to_modal_mass(v.carbody.mass).at([r["xi_m"]])[0, 0]
+        assert r["phi"] == pytest.approx(phi, rel=1e-12)

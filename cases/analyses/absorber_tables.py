@@ -311,14 +311,26 @@ def worse_than(row: dict, original: dict) -> list[str]:
 
 
 def position_sweep(vehicle: Vehicle, equipment: str, xis=(0.0, 2.0, 4.0, 6.0, 8.0, 10.0)) -> list[dict]:
-    """μ_e of the unit moved along the carbody: the mode value, and so the absorber, falls off-centre."""
+    """μ_e of the unit moved along the carbody: the mode value, and so the absorber, falls off-centre.
+
+    ``xis`` [m] from the centre; positions beyond the carbody's ends are left out. A carbody
+    basis without slopes (a shell, a modal file) is known only at its stations: each position
+    is then the nearest station, and ``xi_m`` says which (a position that falls on a station
+    already listed is not repeated).
+    """
     from dataclasses import replace
 
+    basis = vehicle.carbody.modes
     half = vehicle.carbody.length / 2
-    rows = []
+    rows, done = [], set()
     for xi in xis:
         if abs(xi) > half:
             continue
+        if basis.slopes is None:
+            xi = float(basis.xi[np.argmin(np.abs(basis.xi - xi))])
+        if xi in done:
+            continue
+        done.add(xi)
         v = vehicle.with_equipment(
             *[replace(e, xi=xi) if e.name == equipment else e for e in vehicle.equipment]
         )
