@@ -608,8 +608,9 @@ def test_the_block_factor_solves_the_same_system_as_the_scalar_one():
     assert np.all(B.indices >= rows)  # the upper block triangle, diagonal blocks whole
     np.testing.assert_array_equal(sp.triu(B.tocsr()).toarray(), sp.triu(A).toarray())
     b = np.random.default_rng(5).standard_normal((m.n_dofs, 3))
-    x6 = PardisoFactor(A, block=6).solve(b)
-    x1 = PardisoFactor(A).solve(b)
+    f6, f1 = PardisoFactor(A, block=6), PardisoFactor(A)
+    assert (f6._n_eq, f1._n_eq) == (m.n_dofs // 6, m.n_dofs)  # node blocks, or DOF by DOF
+    x6, x1 = f6.solve(b), f1.solve(b)
     assert np.linalg.norm(A @ x6 - b) < 1e-9 * np.linalg.norm(b)
     np.testing.assert_allclose(x6, x1, rtol=0, atol=1e-9 * np.abs(x1).max())
     with pytest.raises(ValueError, match="no blocks of 6"):
@@ -633,6 +634,9 @@ def test_the_shell_solved_in_node_blocks_gives_the_scalar_solvers_modes(half):
     np.testing.assert_allclose(got.solution.f_hz, ref.f_hz, rtol=1e-9, atol=1e-12)
     scalar = solve_shell(m, 10, node_blocks=False)  # the held DOFs, factored DOF by DOF
     np.testing.assert_allclose(scalar.solution.f_hz, ref.f_hz, rtol=1e-9, atol=1e-12)
+    if half:  # the held DOFs need no PARDISO either
+        superlu = solve_shell(m, 10, solver="superlu")
+        np.testing.assert_allclose(superlu.solution.f_hz, ref.f_hz, rtol=1e-9, atol=1e-12)
     V = got.elastic_vectors
     assert np.all(V[np.setdiff1d(np.arange(m.n_dofs), free)] == 0.0)  # held DOFs stay at zero
     Vr = ref.vectors[:, ref.n_rigid :]
