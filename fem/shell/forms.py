@@ -66,11 +66,12 @@ _D = [[_dd(i, j) for j in range(2)] for i in range(2)]
 _E = [_ev(i) for i in range(2)]
 
 
-def _scalar_matrices(basis):
+def _scalar_matrices(basis, mixed: bool = True):
     """Element triplets (scikit-fem ``COOData``) of the scalar forms on ``basis``: M0, D[i][j]
-    (∂ᵢ trial, ∂ⱼ test), E[i] (∂ᵢ trial × test value)."""
+    (∂ᵢ trial, ∂ⱼ test), E[i] (∂ᵢ trial × test value); ``mixed=False`` leaves out D[0][1] and
+    D[1][0] (None), which the transverse shear does not use."""
     M0 = _m0.coo_data(basis)
-    D = [[_D[i][j].coo_data(basis) for j in range(2)] for i in range(2)]
+    D = [[_D[i][j].coo_data(basis) if mixed or i == j else None for j in range(2)] for i in range(2)]
     E = [_E[i].coo_data(basis) for i in range(2)]
     return M0, D, E
 
@@ -108,11 +109,11 @@ def _panel_blocks(full, reduced, wall: Wall):
     E_, nu, t = wall.youngs_modulus, wall.poisson_ratio, wall.thickness
     G = wall.shear_modulus
     M0, D, E = _scalar_matrices(full)
-    M0r, Dr, Er = _scalar_matrices(reduced)
+    M0r, Dr, Er = _scalar_matrices(reduced, mixed=False)  # the shear needs ∂ᵢ∂ᵢ only
     pat = _Pattern(M0)
     m0, mr0 = pat.data(M0), pat.data(M0r)
     d = [[pat.data(D[i][j]) for j in range(2)] for i in range(2)]
-    dr = [[pat.data(Dr[i][j]) for j in range(2)] for i in range(2)]
+    dr = [pat.data(Dr[i][i]) for i in range(2)]
     e = [pat.data(x) for x in E]
     er = [pat.data(x) for x in Er]
     f = [pat.data(x, transpose=True) for x in E]  # trial value × test derivative
@@ -133,7 +134,7 @@ def _panel_blocks(full, reduced, wall: Wall):
         add(b, a, c * (nu * d[0][1] + h * d[1][0]))
         add(b, b, c * (d[1][1] + h * d[0][0]))
     # transverse shear (reduced): γ = ∇w + ψ
-    add(2, 2, cs * (dr[0][0] + dr[1][1]))
+    add(2, 2, cs * (dr[0] + dr[1]))
     add(2, 3, cs * fr[0])
     add(2, 4, cs * fr[1])
     add(3, 2, cs * er[0])
