@@ -659,3 +659,36 @@ def test_held_dofs_need_their_diagonal_in_the_pattern():
     no_diagonal = sp.csr_matrix(np.array([[2.0, -1.0, 0.0], [-1.0, 2.0, 0.0], [0.0, 0.0, 0.0]]))
     with pytest.raises(ValueError, match="no diagonal entry"):
         held(no_diagonal, sp.identity(3, format="csr"), np.array([0, 1]))
+
+
+def test_the_panels_gathered_into_csr_equal_their_triplets_summed():
+    """The assembly's CSR built by gathering each DOF row's run (no triplet conversion) against
+    the plain triplet sum of the same panel components, on a section with inclined panels."""
+    import scipy.sparse as sp
+
+    from carbody.fem.sections import car_section
+    from carbody.fem.shell.assembly import component_csr, panel_sum
+    from carbody.fem.shell.forms import _panel_components
+
+    m = assemble_shell(
+        ShellCarbody(6.0, car_section(3.0, 3.0, 2.3, 2.0, 0.1), Wall(0.1, 7e10, 0.3), mass=9000.0), 0.75
+    )
+    n_nodes = m.nodes.shape[0]
+    pieces = [_panel_components(p, 1.0) for p in m.panels]
+    K_ref = M_ref = 0
+    for rows, cols, k, mass in pieces:
+        for comps, which in ((k, "K"), (mass, "M")):
+            r = np.concatenate([6 * rows + a for a, b in comps])
+            c = np.concatenate([6 * cols + b for a, b in comps])
+            v = np.concatenate(list(comps.values()))
+            A = sp.csr_matrix((v, (r, c)), shape=(6 * n_nodes, 6 * n_nodes))
+            got = component_csr(rows, cols, comps, n_nodes)
+            assert got.has_sorted_indices and np.all(np.diff(got.indices[got.indptr[0] : got.indptr[1]]) > 0)
+            np.testing.assert_array_equal(got.toarray(), A.toarray())
+            if which == "K":
+                K_ref = K_ref + A
+            else:
+                M_ref = M_ref + A
+    K, M = panel_sum(pieces, n_nodes)
+    np.testing.assert_allclose(K.toarray(), K_ref.toarray(), rtol=0, atol=1e-12 * abs(K_ref).max())
+    np.testing.assert_allclose(M.toarray(), M_ref.toarray(), rtol=0, atol=1e-12 * abs(M_ref).max())

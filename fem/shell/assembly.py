@@ -8,7 +8,7 @@ import scipy.sparse as sp
 from skfem import Basis, ElementQuad2, MeshQuad
 
 from ..inputs import positive
-from .forms import FULL, REDUCED, _panel_triplets
+from .forms import FULL, REDUCED, _panel_components
 from .geometry import ShellCarbody, Wall
 from .meshing import _across, _axial_lines, _panels
 from .model import Panel, ShellModel
@@ -31,37 +31,78 @@ def _assemble_panels(panels, rho: float, scale: float):
     _, first, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
     nodes = allc[first]
     n_nodes = nodes.shape[0]
-    k_parts, m_parts = ([], [], []), ([], [], [])
     start = 0
     for p in panels:
         ns = p.xyz.shape[0]
         p.global_nodes = inverse.ravel()[start : start + ns]
         start += ns
-        kt, mt = _panel_triplets(p, rho)
-        for part, new in ((k_parts, kt), (m_parts, mt)):
-            for acc, items in zip(part, new, strict=True):
-                acc.extend(items)
-    shape = (6 * n_nodes, 6 * n_nodes)
-
-    def matrix(parts):  # one conversion: shared edge nodes are summed here
-        n = sum(x.size for x in parts[2])
-        r, c, v = np.empty(n, np.int32), np.empty(n, np.int32), np.empty(n)
-        at = 0
-        for a, b, x in zip(*parts, strict=True):  # filled in place: no concatenated copies
-            r[at : at + x.size], c[at : at + x.size], v[at : at + x.size] = a, b, x
-            at += x.size
-        return sp.csr_matrix((v, (r, c)), shape=shape)
-
-    K = matrix(k_parts)
-    del k_parts
-    M = matrix(m_parts)
-    del m_parts
+    K, M = panel_sum([_panel_components(p, rho) for p in panels], n_nodes)
     # K and M are symmetric to the bit by construction (every block pair is an exact transpose
-    # pair and T is applied symmetrically; a test checks it), so no symmetrisation is needed
+    # pair, T is applied symmetrically, and the panels are summed in one order; a test checks it)
     return K, M, nodes
 
 
-#: The most DOFs a generated shell may have: the assembly alone holds ~3 kB of triplets per DOF.
+def panel_sum(pieces, n_nodes: int):
+    """(K, M) in CSR on 6 DOFs per node (node-major), summed over panels.
+
+    Parameters
+    ----------
+    pieces : sequence
+        Each panel as :func:`carbody.fem.shell.forms._panel_components` gives it.
+    n_nodes : int
+        Global nodes.
+    """
+    K = M = None
+    for rows, cols, k, m in pieces:
+        Kp, Mp = (component_csr(rows, cols, c, n_nodes) for c in (k, m))
+        K, M = (Kp, Mp) if K is None else (K + Kp, M + Mp)
+    return K, M
+
+
+def component_csr(rows, cols, comps: dict, n_nodes: int) -> sp.csr_matrix:
+    """The CSR matrix (6 DOFs per node, node-major, sorted indices) of one panel.
+
+    Parameters
+    ----------
+    rows, cols : ndarray of int
+        The panel's node pairs (global nodes), each pair once.
+    comps : dict
+        {(a, b): values on the node pairs} of the component pairs present.
+    n_nodes : int
+        Global nodes.
+
+    Built in place of a triplet conversion: the node pairs are sorted once, and the DOF row
+    (r, a) is then the pairs of node row r, each with the components b of (a, b), in order —
+    gathered from one array per a without sorting the DOF entries themselves."""
+    order = np.lexsort((cols, rows))
+    rows, cols = rows[order], cols[order]
+    node_rows, starts, counts = np.unique(rows, return_index=True, return_counts=True)
+    S = [np.array([b for b in range(6) if (a, b) in comps], dtype=np.int64) for a in range(6)]
+    width = np.array([s.size for s in S])
+    # per a, the (pair, b) values and columns, pair-major: a DOF row is one contiguous run
+    vals = [
+        np.stack([comps[(a, b)][order] for b in S[a]], axis=1).ravel() if S[a].size else np.empty(0)
+        for a in range(6)
+    ]
+    idx = [(6 * cols[:, None] + S[a][None, :]).ravel() for a in range(6)]
+    base = np.concatenate([[0], np.cumsum([v.size for v in vals])])
+    src = base[None, :-1] + starts[:, None] * width[None, :]  # (node row, a): where the run starts
+    length = counts[:, None] * width[None, :]
+    length_flat = length.ravel()
+    dst = np.concatenate([[0], np.cumsum(length_flat)[:-1]])
+    gather = np.arange(int(length_flat.sum())) + np.repeat(src.ravel() - dst, length_flat)
+    n = 6 * n_nodes
+    row_length = np.zeros(n, dtype=np.int64)
+    row_length[(6 * node_rows[:, None] + np.arange(6)[None, :]).ravel()] = length_flat
+    indptr = np.concatenate([[0], np.cumsum(row_length)])
+    out = sp.csr_matrix(
+        (np.concatenate(vals)[gather], np.concatenate(idx)[gather].astype(np.int32), indptr), shape=(n, n)
+    )
+    out.has_sorted_indices = True
+    return out
+
+
+#: The most DOFs a generated shell may have: the assembly alone peaks at about 2.5 kB per DOF.
 MAX_SHELL_DOFS = 4_000_000
 
 

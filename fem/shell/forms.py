@@ -177,26 +177,22 @@ def _local_to_global(axes) -> np.ndarray:
     return T
 
 
-def _panel_triplets(p, rho: float):
-    """Global (rows, cols, K values, M values) of one panel: K_ab = Σ T_fa K_fg T_gb per node
-    pair and component pair; M_ab = δ_ab m_a M0 (T is orthonormal)."""
+def _panel_components(p, rho: float):
+    """One panel in global DOFs, per component pair: (row nodes, column nodes, {(a, b): K
+    values}, {(a, a): M values}) on the panel's scalar pattern (global node numbers), with
+    K_ab = Σ T_fa K_fg T_gb and M_ab = δ_ab m_a M0 (T is orthonormal); component pairs that
+    T leaves at zero are absent."""
     pat, blocks, m0 = _panel_blocks(p.full, p.reduced, p.wall)
     T = _local_to_global(p.axes)
-    gi = 6 * p.global_nodes[pat.rows]
-    gj = 6 * p.global_nodes[pat.indices]
-    rows, cols, vals = [], [], []
+    k = {}
     for a in range(6):
         for b in range(6):
             terms = [(T[i, a] * T[j, b], x) for (i, j), x in blocks.items() if T[i, a] * T[j, b] != 0.0]
             if terms:
-                rows.append(gi + a)
-                cols.append(gj + b)
-                vals.append(sum(c * x for c, x in terms))
+                k[(a, b)] = sum(c * x for c, x in terms)
     t = p.wall.thickness
-    m_rows = [gi + a for a in range(6)]
-    m_cols = [gj + a for a in range(6)]
-    m_vals = [rho * (t if a < 3 else t**3 / 12) * m0 for a in range(6)]
-    return (rows, cols, vals), (m_rows, m_cols, m_vals)
+    m = {(a, a): rho * (t if a < 3 else t**3 / 12) * m0 for a in range(6)}
+    return p.global_nodes[pat.rows], p.global_nodes[pat.indices], k, m
 
 
 def _transformation(axes, global_nodes, n_nodes):

@@ -16,7 +16,8 @@ from dataclasses import dataclass, replace
 import numpy as np
 import scipy.sparse as sp
 
-from .forms import _panel_triplets
+from .assembly import panel_sum
+from .forms import _panel_components
 from .geometry import ShellCarbody, Wall
 from .model import ShellModel
 
@@ -138,18 +139,5 @@ def shell_parts(model: ShellModel) -> ShellParts:
 
 
 def _group_matrices(panels, wall: Wall, shape):
-    rows, cols, kv, mv = [], [], [], []
-    m_rows, m_cols = [], []
-    for p in panels:
-        (r, c, v), (mr, mc, m) = _panel_triplets(replace(p, wall=wall), 1.0)
-        rows += r
-        cols += c
-        kv += v
-        m_rows += mr
-        m_cols += mc
-        mv += m
-
-    def matrix(r, c, v):
-        return sp.csr_matrix((np.concatenate(v), (np.concatenate(r), np.concatenate(c))), shape=shape)
-
-    return matrix(rows, cols, kv), matrix(m_rows, m_cols, mv)
+    pieces = [_panel_components(replace(p, wall=wall), 1.0) for p in panels]
+    return panel_sum(pieces, shape[0] // 6)
