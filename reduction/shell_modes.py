@@ -30,11 +30,11 @@ class ShellModes:
 
 
 #: Peak memory of a shell's assembly and modal solution, bytes = BASE + PER_DOF · DOFs (the DOFs
-#: solved), fitted to the peaks ``python -m benchmarks shell_scale`` measures with PARDISO (box
-#: carbody, full model 20 modes, half model 10; each size a fresh process): 0.17 GB at 16k DOFs,
-#: 0.24 at 32k, 0.49 at 89k, 1.29 at 254k, 2.47 at 488k (half), 5.08 at 976k, and the shipped
-#: carbody with openings 4.93 at 951k; the estimate is within +9 % / −5 % of each. SuperLU's
-#: factor takes about 4 times PARDISO's (1.6 GB against 0.48 GB at 85k).
+#: solved), fitted to the peaks ``python -m benchmarks shell_scale`` measures with PARDISO in
+#: node blocks (box carbody, full model 20 modes, half model 10; each size a fresh process):
+#: 0.17 GB at 16k DOFs, 0.25 at 32k, 0.52 at 89k, 1.30 at 254k, 2.39 at 488k (half), 4.91 at
+#: 976k, and the shipped carbody with openings 4.55 at 951k; the estimate is within +7 % / −2 %
+#: of each. SuperLU's factor takes about 4 times PARDISO's (1.6 GB against 0.48 GB at 85k).
 SHELL_MEMORY_BASE = 0.1e9
 SHELL_MEMORY_PER_DOF = {"pardiso": 4.85e3, "superlu": 2.0e4}
 
