@@ -387,6 +387,9 @@ def reproduce(
     file) that of the main case only.
     """
     names = [case, *[c for c in others if c != case]]
+    # no monitor thread: this process forks beside its work, and a fork copies a lock a thread
+    # may hold at that moment
+    tqdm.monitor_interval = 0
     bar = tqdm(total=len(names) + 5, desc="carbody paper", disable=not progress)
 
     def done(what):
