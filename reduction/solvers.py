@@ -53,11 +53,9 @@ def block_upper(A, block: int) -> sp.bsr_matrix:
     n = A.shape[0]
     if n % block:
         raise ValueError(f"a matrix of {n} rows has no blocks of {block}")
-    row_node = np.repeat(np.arange(n) // block, np.diff(A.indptr))
-    keep = A.indices // block >= row_node
-    kept_per_row = np.add.reduceat(keep, A.indptr[:-1]) if A.nnz else np.zeros(n, int)
-    kept_per_row[np.diff(A.indptr) == 0] = 0  # reduceat repeats the next value at empty rows
-    indptr = np.concatenate([[0], np.cumsum(kept_per_row)])
+    rows = np.repeat(np.arange(n), np.diff(A.indptr))
+    keep = A.indices // block >= rows // block
+    indptr = np.concatenate([[0], np.cumsum(np.bincount(rows[keep], minlength=n))])
     up = sp.csr_matrix((A.data[keep], A.indices[keep], indptr), shape=A.shape)
     B = up.tobsr(blocksize=(block, block))
     B.sort_indices()
@@ -80,8 +78,8 @@ class PardisoFactor:
         analysis 0.4 s instead of 6.6 s, numerical factorisation 11.4 s as before, the factor's
         memory about the same (3.1 GB against 2.9 GB), a single solve 0.22 s against 0.18 s
         (the box's flat panels leave zeros inside the blocks that the DOF-by-DOF factor skips);
-        the shipped carbody with openings and cant rails, 951k DOFs: factorisation 9.6 s
-        against 18.7 s, the whole solve 1.18× faster.
+        the shipped carbody with openings and cant rails, 951k DOFs: factorisation 9.7 s
+        against 18.8 s, the whole run 1.14× faster.
     """
 
     name = "pardiso"

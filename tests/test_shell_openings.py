@@ -692,3 +692,17 @@ def test_the_panels_gathered_into_csr_equal_their_triplets_summed():
     K, M = panel_sum(pieces, n_nodes)
     np.testing.assert_allclose(K.toarray(), K_ref.toarray(), rtol=0, atol=1e-12 * abs(K_ref).max())
     np.testing.assert_allclose(M.toarray(), M_ref.toarray(), rtol=0, atol=1e-12 * abs(M_ref).max())
+
+
+def test_the_upper_block_triangle_of_a_matrix_with_empty_rows():
+    import scipy.sparse as sp
+
+    from carbody.reduction.solvers import block_upper
+
+    dense = np.zeros((18, 18))
+    dense[:6, :6] = np.arange(36.0).reshape(6, 6) + 1.0
+    dense[6:12, :6] = dense[:6, 6:12] = 2.0  # the last node has no entries at all
+    B = block_upper(sp.csr_matrix(dense), 6)
+    expected = np.zeros((18, 18))
+    expected[:6, :12] = dense[:6, :12]  # the diagonal block whole, the block above it; none below
+    np.testing.assert_array_equal(B.toarray(), expected)
