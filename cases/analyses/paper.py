@@ -138,13 +138,13 @@ def absorber_results(
     """Every absorber result of the paper for vehicle ``v`` and unit ``eq_name`` at ``speed`` [m/s];
     ``table3``, ``sweeps`` (:func:`absorber_sweeps`) and ``schemes`` (:func:`scheme_frfs`): those
     results, if computed already."""
-    t3 = table3 or absorber.table3(v, eq_name, speed, F_HZ)
+    t3 = absorber.table3(v, eq_name, speed, F_HZ) if table3 is None else table3
     return AbsorberResults(
         mass_ratio=D.mass_ratio(v, eq_name),
         hinf=absorber.hinf_table(),
         table3=t3,
-        **(sweeps or absorber_sweeps(v, eq_name, speed)),
-        frf_schemes=schemes or scheme_frfs(v, eq_name, t3, speed),
+        **(absorber_sweeps(v, eq_name, speed) if sweeps is None else sweeps),
+        frf_schemes=scheme_frfs(v, eq_name, t3, speed) if schemes is None else schemes,
     )
 
 

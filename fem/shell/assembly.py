@@ -87,8 +87,7 @@ def component_csr(rows, cols, comps: dict, n_nodes: int) -> sp.csr_matrix:
     idx = [(6 * cols[:, None] + S[a][None, :]).ravel() for a in range(6)]
     base = np.concatenate([[0], np.cumsum([v.size for v in vals])])
     src = base[None, :-1] + starts[:, None] * width[None, :]  # (node row, a): where the run starts
-    length = counts[:, None] * width[None, :]
-    length_flat = length.ravel()
+    length_flat = (counts[:, None] * width[None, :]).ravel()
     dst = np.concatenate([[0], np.cumsum(length_flat)[:-1]])
     gather = np.arange(int(length_flat.sum())) + np.repeat(src.ravel() - dst, length_flat)
     n = 6 * n_nodes
