@@ -59,7 +59,7 @@ def solve_free_free(
     rigid_cutoff_hz: float = 0.5,
     shift_hz: float = 1.0,
     solver: str = "auto",
-    tol: float = 1e-10,
+    tol: float = 1e-7,
     rigid=None,
     dofs_per_node: int = 1,
 ) -> EigenSolution:
@@ -83,7 +83,13 @@ def solve_free_free(
     solver : {"auto", "pardiso", "superlu"}
         Factorisation of K − σM on the sparse path (see :mod:`carbody.reduction.solvers`).
     tol : float
-        Lanczos tolerance of the sparse path.
+        Lanczos tolerance of the sparse path: ARPACK stops when every Ritz residual of the
+        shift-inverted operator is below ``tol`` times its Ritz value. The error of an
+        eigenvalue is of the order of that residual squared over its gap, the error angle of a
+        mode of the residual over the gap: 1e-7 leaves both at round-off on the carbody shells
+        (frequencies within 2e-15 and MAC within 2e-14 of a 1e-12 solution, full and half box
+        at 250k DOFs) and spares ARPACK its last restart (53 solves instead of 64 for 20
+        elastic modes, 31 instead of 38 for 10).
     rigid : ndarray, shape (n_dofs, r), optional
         Known rigid-body modes (null vectors of K, e.g. from the node coordinates). The sparse
         path then runs Lanczos in their M-orthogonal complement (r fewer modes to find) and

@@ -620,8 +620,8 @@ def test_the_block_factor_solves_the_same_system_as_the_scalar_one():
 @pytest.mark.parametrize("half", [False, True])
 def test_the_shell_solved_in_node_blocks_gives_the_scalar_solvers_modes(half):
     """The shell's solve (PARDISO in 6-DOF node blocks; a half model with its held DOFs kept in
-    the matrices) against the scalar factor on the free DOFs alone: frequencies to 1e-9, modes
-    to MAC 1 − 1e-9."""
+    the matrices, the default Lanczos tolerance) against the scalar factor on the free DOFs alone
+    at a strict tolerance: frequencies to 1e-9, modes to MAC 1 − 1e-9."""
     from carbody.reduction.modes import solve_free_free
     from carbody.reduction.shell_modes import rigid_modes, solve_shell
 
@@ -629,7 +629,7 @@ def test_the_shell_solved_in_node_blocks_gives_the_scalar_solvers_modes(half):
     free = m.free if half else np.arange(m.n_dofs)
     K, M = m.stiffness[free][:, free], m.mass[free][:, free]
     R = rigid_modes(m.nodes, symmetric_only=half)[free]
-    ref = solve_free_free(K, M, 10, expected_rigid=3 if half else 6, rigid=R)
+    ref = solve_free_free(K, M, 10, expected_rigid=3 if half else 6, rigid=R, tol=1e-12)
     got = solve_shell(m, 10)
     np.testing.assert_allclose(got.solution.f_hz, ref.f_hz, rtol=1e-9, atol=1e-12)
     scalar = solve_shell(m, 10, node_blocks=False)  # the held DOFs, factored DOF by DOF
