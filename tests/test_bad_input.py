@@ -524,6 +524,12 @@ def test_a_speed_whose_input_misses_the_ride_band_is_warned():
             ),
             r"fs .*Hz",
         ),
+        (
+            lambda: __import__("carbody.coupling.ride.indices", fromlist=["x"]).sperling_filter(
+                np.ones(100), 1000.0, direction="Vertical"
+            ),
+            r"direction must be 'vertical' or 'lateral', got 'Vertical'",
+        ),
     ],
 )
 def test_ride_indices_refuse_signals_they_cannot_use(call, pattern):

@@ -24,6 +24,7 @@ Wd (x, y) and Wb (z) weighted floor accelerations.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -202,16 +203,23 @@ def sperling_weighting(f_hz, direction="vertical"):
     return b
 
 
+@lru_cache(maxsize=16)
 def _sperling_filter_coeffs(fs, direction):
-    """Digital B_s(p), p = s/2π, by the bilinear transform (accurate well below fs/2)."""
+    """Digital B_s(p), p = s/2π, by the bilinear transform (accurate well below fs/2); kept per
+    (fs, direction), read-only: a ride sweep filters every output of every run at one rate, and
+    SciPy's transform (polynomial algebra) cost as much as the filter itself."""
     from scipy.signal import bilinear
 
+    if direction not in ("vertical", "lateral"):
+        raise ValueError(f"direction must be 'vertical' or 'lateral', got {direction!r}")
     k = 0.588 * (1.25 if direction == "lateral" else 1.0)
     two_pi = 2 * np.pi
     # B(s) = k (0.25 (s/2π)² + √1.911 (s/2π)) / (0.0368 (s/2π)³ + 0.277 (s/2π)² + 1.563 (s/2π) + 1)
     b = k * np.array([0.25 / two_pi**2, np.sqrt(1.911) / two_pi, 0.0])
     a = np.array([0.0368 / two_pi**3, 0.277 / two_pi**2, 1.563 / two_pi, 1.0])
-    return bilinear(b, a, fs)
+    bz, az = bilinear(b, a, fs)
+    bz.flags.writeable = az.flags.writeable = False
+    return bz, az
 
 
 def sperling_filter(a, fs, direction="vertical", skip=0) -> float:
