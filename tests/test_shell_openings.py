@@ -2,6 +2,7 @@
 window rows and doors cut from the side walls, and the identification that finds the vertical
 bending modes among the local ones."""
 
+import os
 import re
 from importlib import resources
 
@@ -689,9 +690,26 @@ def test_the_panels_gathered_into_csr_equal_their_triplets_summed():
                 K_ref = K_ref + A
             else:
                 M_ref = M_ref + A
-    K, M = panel_sum(pieces, n_nodes)
+    K, M = panel_sum(m.panels, 1.0, n_nodes)
     np.testing.assert_allclose(K.toarray(), K_ref.toarray(), rtol=0, atol=1e-12 * abs(K_ref).max())
     np.testing.assert_allclose(M.toarray(), M_ref.toarray(), rtol=0, atol=1e-12 * abs(M_ref).max())
+
+
+def test_the_panels_assembled_on_threads_give_the_serial_matrices_to_the_bit(monkeypatch):
+    """Threads assemble the panels, the largest first; the sums are taken in the panels' order,
+    so K and M are the one-thread matrices to the bit."""
+    from carbody.fem.sections import car_section
+    from carbody.fem.shell import assembly
+
+    carbody = ShellCarbody(6.0, car_section(3.0, 3.0, 2.3, 2.0, 0.1), Wall(0.1, 7e10, 0.3), mass=9000.0)
+    assert assembly.assembly_threads(8) >= min(2, len(os.sched_getaffinity(0)))
+    threaded = assemble_shell(carbody, 0.5)
+    monkeypatch.setattr(assembly, "assembly_threads", lambda n: 1)
+    serial = assemble_shell(carbody, 0.5)
+    for a, b in ((threaded.stiffness, serial.stiffness), (threaded.mass, serial.mass)):
+        np.testing.assert_array_equal(a.indptr, b.indptr)
+        np.testing.assert_array_equal(a.indices, b.indices)
+        np.testing.assert_array_equal(a.data, b.data)
 
 
 def test_the_upper_block_triangle_of_a_matrix_with_empty_rows():

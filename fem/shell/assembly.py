@@ -3,6 +3,9 @@ the smeared mass, the half model's symmetry conditions, and shells from imported
 
 from __future__ import annotations
 
+import os
+from concurrent.futures import ThreadPoolExecutor
+
 import numpy as np
 import scipy.sparse as sp
 from skfem import Basis, ElementQuad2, MeshQuad
@@ -14,19 +17,28 @@ from .meshing import _across, _axial_lines, _panels
 from .model import Panel, ShellModel
 
 
+def assembly_threads(n_panels: int) -> int:
+    """Threads the panels are assembled on: one a panel, at most one a core and 4 (each panel
+    in flight holds its element values)."""
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+    return max(1, min(n_panels, cores, 4))
+
+
+def _panel_basis(p) -> None:
+    """The panel's scikit-fem bases (full and reduced quadrature) and its nodes in 3-D."""
+    p.full = Basis(p.mesh, ElementQuad2(), intorder=FULL)
+    p.reduced = Basis(p.mesh, ElementQuad2(), intorder=REDUCED)
+    loc = p.full.doflocs  # (2, n_s): local (a, b) coordinates
+    t1, t2, _ = p.axes
+    p.xyz = p.origin[None, :] + loc[0][:, None] * t1[None, :] + loc[1][:, None] * t2[None, :]
+
+
 def _assemble_panels(panels, rho: float, scale: float):
     """K, M and the merged global nodes of a list of flat panels (each with its ``wall``; each
     gets ``global_nodes``)."""
-    coords = []
-    for p in panels:
-        p.full = Basis(p.mesh, ElementQuad2(), intorder=FULL)
-        p.reduced = Basis(p.mesh, ElementQuad2(), intorder=REDUCED)
-        loc = p.full.doflocs  # (2, n_s): local (a, b) coordinates
-        t1, t2, _ = p.axes
-        xyz = p.origin[None, :] + loc[0][:, None] * t1[None, :] + loc[1][:, None] * t2[None, :]
-        p.xyz = xyz
-        coords.append(xyz)
-    allc = np.vstack(coords)
+    with ThreadPoolExecutor(assembly_threads(len(panels))) as pool:
+        list(pool.map(_panel_basis, panels))
+    allc = np.vstack([p.xyz for p in panels])
     key = np.round(allc / (1e-6 * max(1.0, scale)))
     _, first, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
     nodes = allc[first]
@@ -36,25 +48,41 @@ def _assemble_panels(panels, rho: float, scale: float):
         ns = p.xyz.shape[0]
         p.global_nodes = inverse.ravel()[start : start + ns]
         start += ns
-    K, M = panel_sum([_panel_components(p, rho) for p in panels], n_nodes)
+    K, M = panel_sum(panels, rho, n_nodes)
     # K and M are symmetric to the bit by construction (every block pair is an exact transpose
     # pair, T is applied symmetrically, and the panels are summed in one order; a test checks it)
     return K, M, nodes
 
 
-def panel_sum(pieces, n_nodes: int):
+def panel_csr(p, rho: float, n_nodes: int):
+    """(K, M) of one panel in CSR on 6 DOFs per node (node-major), from its components
+    (:func:`carbody.fem.shell.forms._panel_components`)."""
+    rows, cols, k, m = _panel_components(p, rho)
+    return component_csr(rows, cols, k, n_nodes), component_csr(rows, cols, m, n_nodes)
+
+
+def panel_sum(panels, rho: float, n_nodes: int):
     """(K, M) in CSR on 6 DOFs per node (node-major), summed over panels.
+
+    The panels are assembled on threads (:func:`assembly_threads`; scikit-fem's and NumPy's
+    array work releases the interpreter lock: 976k DOFs, 2 cores, 6.5 s against 4.4 s), the
+    largest first, and summed in the given order, so the sums do not depend on the threads.
 
     Parameters
     ----------
-    pieces : sequence
-        Each panel as :func:`carbody.fem.shell.forms._panel_components` gives it.
+    panels : sequence of Panel
+        With bases and ``global_nodes`` (as :func:`_assemble_panels` leaves them).
+    rho : float
+        Density [kg/m³] of the mass matrix.
     n_nodes : int
         Global nodes.
     """
+    order = sorted(range(len(panels)), key=lambda i: -panels[i].full.nelems)
+    with ThreadPoolExecutor(assembly_threads(len(panels))) as pool:
+        done = dict(zip(order, pool.map(lambda i: panel_csr(panels[i], rho, n_nodes), order), strict=True))
     K = M = None
-    for rows, cols, k, m in pieces:
-        Kp, Mp = (component_csr(rows, cols, c, n_nodes) for c in (k, m))
+    for i in range(len(panels)):
+        Kp, Mp = done.pop(i)  # each panel's pair is let go once summed
         K, M = (Kp, Mp) if K is None else (K + Kp, M + Mp)
     return K, M
 

@@ -17,7 +17,6 @@ import numpy as np
 import scipy.sparse as sp
 
 from .assembly import panel_sum
-from .forms import _panel_components
 from .geometry import ShellCarbody, Wall
 from .model import ShellModel
 
@@ -139,5 +138,4 @@ def shell_parts(model: ShellModel) -> ShellParts:
 
 
 def _group_matrices(panels, wall: Wall, shape):
-    pieces = [_panel_components(replace(p, wall=wall), 1.0) for p in panels]
-    return panel_sum(pieces, shape[0] // 6)
+    return panel_sum([replace(p, wall=wall) for p in panels], 1.0, shape[0] // 6)
