@@ -41,3 +41,19 @@ def check_fits(what: str, need_bytes: float, advice: str) -> None:
             f"{what} needs about {need_bytes / 2**30:.1f} GiB, above the budget of "
             f"{budget / 2**30:.1f} GiB (CARBODY_MEMORY_GB): {advice}"
         )
+
+
+def release_freed_memory() -> None:
+    """Hand the memory the allocator holds freed back to the system (glibc's ``malloc_trim``;
+    nothing elsewhere). A shell assembly and a factorisation free gigabytes of temporaries that
+    glibc keeps for reuse, and the eigen-solution's peak otherwise sits on top of them: 976k
+    DOFs, 5.29 GB against 4.84 GB, in about 20 ms."""
+    import ctypes
+    import sys
+
+    if not sys.platform.startswith("linux"):
+        return
+    try:
+        ctypes.CDLL(None).malloc_trim(0)  # the C library this process runs on
+    except (OSError, AttributeError):  # not glibc (musl has no malloc_trim)
+        return

@@ -118,12 +118,15 @@ def solve_free_free(
         Md = mass.toarray() if sp.issparse(mass) else np.asarray(mass)
         lam, vec = la.eigh(Kd, Md, subset_by_index=(0, n_want - 1))
     else:
+        from .budget import release_freed_memory
         from .solvers import factorize_shifted
 
         sigma = -((2 * np.pi * shift_hz) ** 2)
         K, M = sp.csr_matrix(stiffness), sp.csr_matrix(mass)
         t0 = time.perf_counter()
+        release_freed_memory()  # the assembly's temporaries ...
         factor = factorize_shifted(K, M, sigma, solver, block=dofs_per_node)
+        release_freed_memory()  # ... and the shifted matrix's, before Lanczos allocates its basis
         seconds["factorisation"] = time.perf_counter() - t0
         # a seeded start vector: ARPACK's own advances with every call in a process, so the
         # same model would give round-off-different modes depending on what was solved before

@@ -4,6 +4,8 @@ bending modes among the local ones."""
 
 import os
 import re
+import subprocess
+import sys
 from importlib import resources
 
 import numpy as np
@@ -724,3 +726,23 @@ def test_the_upper_block_triangle_of_a_matrix_with_empty_rows():
     expected = np.zeros((18, 18))
     expected[:6, :12] = dense[:6, :12]  # the diagonal block whole, the block above it; none below
     np.testing.assert_array_equal(B.toarray(), expected)
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="glibc's malloc_trim")
+def test_freed_memory_goes_back_to_the_system():
+    """What the allocator keeps after a large model's temporaries are freed is handed back
+    before the eigen-solution (run in a fresh process, so the measure is this test's alone)."""
+    code = """
+import numpy as np
+from carbody.reduction.budget import release_freed_memory
+def rss():
+    return int(open("/proc/self/statm").read().split()[1]) * 4096
+chunks = [np.ones(4000) for _ in range(8000)]  # 256 MB in heap-sized pieces
+keep = np.ones(4000)  # allocated above them: the heap's top stays in use
+del chunks
+before = rss()
+release_freed_memory()
+print(before - rss())
+"""
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert int(out.stdout) > 200e6
