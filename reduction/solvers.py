@@ -85,12 +85,14 @@ class PardisoFactor:
     name = "pardiso"
 
     def __init__(self, A, upper: bool = False, block: int = 1):
-        from pypardiso import PyPardisoSolver
-
-        self._ps = PyPardisoSolver(mtype=2)  # real symmetric positive definite
+        if not _pardiso_probe()[1]:
+            raise RuntimeError("PARDISO's solve phase is not reachable through this pypardiso")
+        library = _PARDISO["solver"]  # the MKL entry point, found once; the state is this factor's
+        self._pardiso, (self._pt_ctype, pt_dtype) = library._mkl_pardiso, library._pt_type
+        self._pt = np.zeros(64, dtype=pt_dtype)  # PARDISO's handle of this factorisation
+        self._iparm = iparm = np.zeros(64, dtype=np.int32)
+        self._perm = np.zeros(0, dtype=np.int32)
         self.n = A.shape[0]
-        iparm = self._ps.iparm
-        iparm[:] = 0
         if block > 1:
             up = A if upper else block_upper(A, block)
             self._n_eq = self.n // block
@@ -118,20 +120,19 @@ class PardisoFactor:
         err = ctypes.c_int32(0)
         i32 = ctypes.POINTER(ctypes.c_int32)
         f64 = ctypes.POINTER(ctypes.c_double)
-        ps = self._ps
-        ps._mkl_pardiso(
-            ps.pt.ctypes.data_as(ctypes.POINTER(ps._pt_type[0])),
+        self._pardiso(
+            self._pt.ctypes.data_as(ctypes.POINTER(self._pt_ctype)),
             ctypes.byref(ctypes.c_int32(1)),
             ctypes.byref(ctypes.c_int32(1)),
-            ctypes.byref(ctypes.c_int32(2)),
+            ctypes.byref(ctypes.c_int32(2)),  # real symmetric positive definite
             ctypes.byref(ctypes.c_int32(phase)),
             ctypes.byref(ctypes.c_int32(self._n_eq)),
             self._data.ctypes.data_as(f64),
             self._ia.ctypes.data_as(i32),
             self._ja.ctypes.data_as(i32),
-            ps.perm.ctypes.data_as(i32),
+            self._perm.ctypes.data_as(i32),
             ctypes.byref(ctypes.c_int32(b.shape[1])),
-            ps.iparm.ctypes.data_as(i32),
+            self._iparm.ctypes.data_as(i32),
             ctypes.byref(ctypes.c_int32(0)),
             b.ctypes.data_as(f64),
             x.ctypes.data_as(f64),
@@ -184,12 +185,17 @@ _PARDISO = {}
 
 def _pardiso_probe():
     """(available, has the solve-phase handle), found once: every ``PyPardisoSolver()`` searches
-    the installation for the MKL library (a file-system walk of about 0.3 s)."""
+    the installation for the MKL library (a file-system walk of about 0.3 s), so the first
+    one's library entry is kept (``_PARDISO["solver"]``) for every :class:`PardisoFactor`."""
     if "probe" not in _PARDISO:
         try:
             from pypardiso import PyPardisoSolver
 
-            _PARDISO["probe"] = (True, hasattr(PyPardisoSolver(), "_mkl_pardiso"))
+            solver = PyPardisoSolver()
+            handle = hasattr(solver, "_mkl_pardiso")
+            _PARDISO["probe"] = (True, handle)
+            if handle:
+                _PARDISO["solver"] = solver
         except Exception:
             _PARDISO["probe"] = (False, False)
     return _PARDISO["probe"]

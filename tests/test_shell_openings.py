@@ -618,6 +618,11 @@ def test_the_block_factor_solves_the_same_system_as_the_scalar_one():
     np.testing.assert_allclose(x6, x1, rtol=0, atol=1e-9 * np.abs(x1).max())
     with pytest.raises(ValueError, match="no blocks of 6"):
         block_upper(A[:-1, :-1], 6)
+    # factors share the library, not their state: a second matrix factored while the first is
+    # alive leaves the first one's solutions as they were
+    f2 = PardisoFactor((m.stiffness + 400.0 * m.mass).tocsr(), block=6)
+    np.testing.assert_array_equal(f6.solve(b), x6)
+    assert np.linalg.norm((m.stiffness + 400.0 * m.mass) @ f2.solve(b) - b) < 1e-9 * np.linalg.norm(b)
 
 
 @pytest.mark.parametrize("half", [False, True])
