@@ -170,8 +170,17 @@ def export_vtu(basis: ModalBasis, path) -> Path:
         vec = np.zeros((len(pts), 3))
         vec[:, 2] = basis.shapes[:, k]
         point_data[f"mode_{k + 1}_{basis.labels[k]}_{basis.f_hz[k]:.3f}Hz"] = vec
-    mesh = meshio.Mesh(pts, cells, point_data=point_data)
-    return atomic_write(Path(path), lambda tmp: meshio.write(tmp, mesh, file_format="vtu"))
+    return write_vtu(meshio.Mesh(pts, cells, point_data=point_data), path)
+
+
+def write_vtu(mesh, path) -> Path:
+    """Write the meshio ``mesh`` as a binary VTU at ``path`` (atomically), uncompressed: zlib
+    (meshio's default) took 10× as long for a third less size (a shell's 20 modes at 122k
+    DOFs: 0.6 s and 21 MB against 0.05 s and 31 MB), and these files are written far more often
+    than they are moved."""
+    import meshio
+
+    return atomic_write(Path(path), lambda tmp: meshio.write(tmp, mesh, file_format="vtu", compression=None))
 
 
 def export_uff(basis: ModalBasis, path) -> Path:

@@ -122,7 +122,8 @@ def test_vtu_export(tmp_path, fe):
     assert len(mesh.point_data) == fe.n_modes
     first = next(iter(mesh.point_data.values()))
     assert first.shape == (fe.xi.size, 3)
-    assert np.allclose(first[:, 2], fe.shapes[:, 0])
+    np.testing.assert_array_equal(first[:, 2], fe.shapes[:, 0])  # binary float64: the values to the bit
+    assert "compressor" not in p.read_text()[:400]  # written uncompressed (10x faster for large shells)
 
 
 def test_basis_errors(fe):

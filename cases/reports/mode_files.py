@@ -28,7 +28,7 @@ def write_mode_files(out: Path, basis, info: dict, title: str = "") -> list[str]
         The PNG names written.
     """
     from carbody.reduction import export_vtu, save_modal_basis
-    from carbody.reduction.io import export_uff
+    from carbody.reduction.io import export_uff, write_vtu
 
     save_modal_basis(basis, out / "modes.npz")
     export_uff(basis, out / "modes.uff")
@@ -43,7 +43,7 @@ def write_mode_files(out: Path, basis, info: dict, title: str = "") -> list[str]
     ident, sm = info["identification"], info["shell_modes"]
     names = [f"mode_{k + 1}_{ident.labels[k]}_{ident.f_hz[k]:.3f}Hz" for k in range(ident.f_hz.size)]
     mesh = shell_mesh(info["shell_model"], sm.elastic_vectors, names)
-    atomic_write(out / "modes.vtu", lambda p: meshio.write(p, mesh, file_format="vtu"))
+    write_vtu(mesh, out / "modes.vtu")
     # the pictures draw each element once (its corners: a quarter of the VTU's quads, the same
     # points), which a page cannot tell apart and which draws four times faster
     corners = shell_mesh(info["shell_model"], cells="quad9").cells_dict["quad9"][:, :4]
