@@ -751,3 +751,34 @@ print(before - rss())
 """
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert int(out.stdout) > 200e6
+
+
+def test_the_coarser_levels_solve_only_what_the_kept_modes_need():
+    """The estimate's coarser solves ask Lanczos for twice the kept modes' highest rank (at least
+    10), and give the estimate of coarser solves with every mode: the shipped shell with
+    openings at 0.5 m, its three lowest vertical bending modes kept."""
+    from carbody.build.discretisation import coarse_mode_count, shell_discretisation
+
+    path, spec = read_vehicle_file("shell_with_openings")
+    carbody = shell_carbody(spec, path)
+    fe = assemble_shell(carbody, 0.5, half=True)
+    fine = solve_shell(fe, 20)
+    ident = fine.identification
+    labels = [lab for lab in ident.labels if lab.startswith("VERT-BEND")][:3]
+    highest = max(ident.find(lab)[0] for lab in labels)
+    n = coarse_mode_count(ident, labels, 20)
+    assert n == min(20, max(10, 2 * (highest + 1))) and n < 20
+    assert coarse_mode_count(ident, ["VERT-BEND-1"], 20) == 10
+    assert coarse_mode_count(ident, ["NOT-A-MODE"], 20) == 20  # nothing to go by: every mode
+    got = shell_discretisation(carbody, 0.5, True, labels, (fe.n_solved, ident), 20)
+    import carbody.build.discretisation as disc
+
+    every = disc.coarse_mode_count
+    try:
+        disc.coarse_mode_count = lambda i, lab, n_solve: n_solve
+        ref = shell_discretisation(carbody, 0.5, True, labels, (fe.n_solved, ident), 20)
+    finally:
+        disc.coarse_mode_count = every
+    for lab in labels:
+        np.testing.assert_allclose(got["modes"][lab]["f_hz"], ref["modes"][lab]["f_hz"], rtol=1e-9)
+        assert got["modes"][lab]["rel_error"] == pytest.approx(ref["modes"][lab]["rel_error"], rel=1e-6)

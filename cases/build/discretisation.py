@@ -30,11 +30,12 @@ def shell_discretisation(carbody, h: float, half: bool, labels, fine, n_solve: i
     the relative errors do not depend on it). ``done`` is called after each coarser solve."""
     from carbody.reduction.refine import discretisation_error
 
+    n_coarse = coarse_mode_count(fine[1], labels, n_solve)
     levels = []  # (DOFs, identification), coarse to fine
     for size in (4 * h, 2 * h):
         try:
             fe = assemble_shell(carbody, size, half=half)
-            levels.append((fe.n_solved, solve_shell(fe, n_solve).identification))
+            levels.append((fe.n_solved, solve_shell(fe, n_coarse).identification))
         except ValueError:  # a mesh too coarse to build or identify: one level fewer
             pass
         if done is not None:
@@ -59,6 +60,21 @@ def shell_discretisation(carbody, h: float, half: bool, labels, fine, n_solve: i
         "mesh_size_m": h,
         "modes": modes,
     }
+
+
+#: Fewest elastic modes a coarser level of the estimate solves.
+MIN_COARSE_MODES = 10
+
+
+def coarse_mode_count(fine_identification, labels, n_solve: int) -> int:
+    """Elastic modes each coarser level solves: twice the highest rank of a kept label in the fine
+    solve, at least :data:`MIN_COARSE_MODES`, at most the fine solve's ``n_solve``. The kept
+    modes are global ones; a coarser mesh stiffens the local panel modes far more than them, so
+    their ranks there are no higher, and the frequencies found do not depend on how many modes
+    Lanczos is asked for."""
+    ranks = [fine_identification.find(lab)[0] for lab in labels if fine_identification.find(lab)]
+    highest = max(ranks, default=n_solve - 1)
+    return int(min(n_solve, max(MIN_COARSE_MODES, 2 * (highest + 1))))
 
 
 def discretisation_notes(basis: ModalBasis, tol: float = SHELL_ERROR_TOL) -> list[str]:
