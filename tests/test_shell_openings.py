@@ -754,10 +754,15 @@ print(before - rss())
 
 
 def test_the_coarser_levels_solve_only_what_the_kept_modes_need():
-    """The estimate's coarser solves ask Lanczos for twice the kept modes' highest rank (at least
-    10), and give the estimate of coarser solves with every mode: the shipped shell with
-    openings at 0.5 m, its three lowest vertical bending modes kept."""
-    from carbody.build.discretisation import coarse_mode_count, shell_discretisation
+    """The estimate's coarser solves ask Lanczos for the kept modes' highest rank and a margin,
+    and give the estimate of coarser solves with every mode: the shipped shell with openings at
+    0.5 m, its three lowest vertical bending modes kept."""
+    from carbody.build.discretisation import (
+        COARSE_MARGIN,
+        MIN_COARSE_MODES,
+        coarse_mode_count,
+        shell_discretisation,
+    )
 
     path, spec = read_vehicle_file("shell_with_openings")
     carbody = shell_carbody(spec, path)
@@ -767,8 +772,8 @@ def test_the_coarser_levels_solve_only_what_the_kept_modes_need():
     labels = [lab for lab in ident.labels if lab.startswith("VERT-BEND")][:3]
     highest = max(ident.find(lab)[0] for lab in labels)
     n = coarse_mode_count(ident, labels, 20)
-    assert n == min(20, max(10, 2 * (highest + 1))) and n < 20
-    assert coarse_mode_count(ident, ["VERT-BEND-1"], 20) == 10
+    assert n == min(20, max(MIN_COARSE_MODES, highest + 1 + COARSE_MARGIN)) and n < 20
+    assert coarse_mode_count(ident, ["VERT-BEND-1"], 20) == MIN_COARSE_MODES
     assert coarse_mode_count(ident, ["NOT-A-MODE"], 20) == 20  # nothing to go by: every mode
     got = shell_discretisation(carbody, 0.5, True, labels, (fe.n_solved, ident), 20)
     import carbody.build.discretisation as disc

@@ -62,19 +62,21 @@ def shell_discretisation(carbody, h: float, half: bool, labels, fine, n_solve: i
     }
 
 
-#: Fewest elastic modes a coarser level of the estimate solves.
-MIN_COARSE_MODES = 10
+#: Modes a coarser level of the estimate solves beyond the kept modes' highest rank, and the
+#: fewest it solves.
+COARSE_MARGIN, MIN_COARSE_MODES = 4, 8
 
 
 def coarse_mode_count(fine_identification, labels, n_solve: int) -> int:
-    """Elastic modes each coarser level solves: twice the highest rank of a kept label in the fine
-    solve, at least :data:`MIN_COARSE_MODES`, at most the fine solve's ``n_solve``. The kept
-    modes are global ones; a coarser mesh stiffens the local panel modes far more than them, so
-    their ranks there are no higher, and the frequencies found do not depend on how many modes
-    Lanczos is asked for."""
+    """Elastic modes each coarser level solves: the highest rank of a kept label in the fine
+    solve and :data:`COARSE_MARGIN` more (at least :data:`MIN_COARSE_MODES`, at most the fine
+    solve's ``n_solve``). The kept modes' ranks hardly move with the mesh: on the shipped shells
+    from 0.72 to 0.09 m, half and full, they moved once, by one (TORSION-2 and VERT-BEND-3 of
+    the full shell with openings crossing at 0.18 m); and the frequencies found do not depend on
+    how many modes Lanczos is asked for."""
     ranks = [fine_identification.find(lab)[0] for lab in labels if fine_identification.find(lab)]
     highest = max(ranks, default=n_solve - 1)
-    return int(min(n_solve, max(MIN_COARSE_MODES, 2 * (highest + 1))))
+    return int(min(n_solve, max(MIN_COARSE_MODES, highest + 1 + COARSE_MARGIN)))
 
 
 def discretisation_notes(basis: ModalBasis, tol: float = SHELL_ERROR_TOL) -> list[str]:
