@@ -37,29 +37,61 @@ class ShellModes:
 #: of each. SuperLU's factor takes about 4 times PARDISO's (1.6 GB against 0.48 GB at 85k).
 SHELL_MEMORY_BASE = 0.1e9
 SHELL_MEMORY_PER_DOF = {"pardiso": 4.85e3, "superlu": 2.0e4}
+#: What a full model solved by its halves holds beside a half's solution: its own K, M and its
+#: modes, bytes per full-model DOF (976k-DOF box: 3.35 GB measured).
+SHELL_MEMORY_WHOLE_PER_DOF = 0.9e3
 
 
-def shell_memory_bytes(n_dofs: int) -> float:
+def shell_memory_bytes(n_dofs: int, by_halves: bool = False) -> float:
     """Estimated peak memory [bytes] of assembling and solving a shell of ``n_dofs`` DOFs with
-    the factorisation this installation uses (see :data:`SHELL_MEMORY_PER_DOF`)."""
+    the factorisation this installation uses (see :data:`SHELL_MEMORY_PER_DOF`).
+
+    Parameters
+    ----------
+    n_dofs : int
+        DOFs solved (a full model's, also when ``by_halves``).
+    by_halves : bool
+        The full model of a symmetric carbody solved as its two halves
+        (:func:`solve_shell_by_halves`): one half's solution at a time, beside the whole
+        model's matrices and modes.
+    """
     per_dof = SHELL_MEMORY_PER_DOF["pardiso" if pardiso_available() else "superlu"]
+    if by_halves:
+        return SHELL_MEMORY_BASE + per_dof * 0.5 * float(n_dofs) + SHELL_MEMORY_WHOLE_PER_DOF * float(n_dofs)
     return SHELL_MEMORY_BASE + per_dof * float(n_dofs)
 
 
-def rigid_modes(nodes, symmetric_only: bool = False) -> np.ndarray:
+#: The reflection y → −y on a node's 6 DOFs (U_x U_y U_z R_x R_y R_z): U_y changes sign, and so
+#: do the rotations about x and z (a rotation is a pseudovector).
+MIRROR = np.array([1.0, -1.0, 1.0, -1.0, 1.0, -1.0])
+#: DOFs a half model holds on y = 0 for the full model's symmetric and antisymmetric modes.
+HELD_ON_PLANE = {"symmetric": (1, 3, 5), "antisymmetric": (0, 2, 4)}
+
+
+def rigid_modes(nodes, symmetric_only: bool = False, *, side: str | None = None) -> np.ndarray:
     """Rigid-body modes of a 6-DOF-per-node model (node-major U_x U_y U_z R_x R_y R_z) from its
     ``nodes`` (n, 3) [m]: the three translations and the three rotations about the centroid;
-    ``symmetric_only``: those symmetric about y = 0 (x and z translation, rotation about y)."""
+    ``symmetric_only`` (or ``side="symmetric"``): those symmetric about y = 0 (x and z
+    translation, rotation about y); ``side="antisymmetric"``: the others (y translation,
+    rotations about x and z through a point of y = 0)."""
+    if side is None:
+        side = "symmetric" if symmetric_only else "all"
+    if side not in ("all", "symmetric", "antisymmetric"):
+        raise ValueError(f"side must be 'all', 'symmetric' or 'antisymmetric', got {side!r}")
     nodes = np.asarray(nodes, dtype=float)
-    r = nodes - nodes.mean(axis=0)
+    centre = nodes.mean(axis=0)
+    if side != "all":  # a mirror mode turns about an axis in the plane of symmetry
+        centre[1] = 0.0
+    r = nodes - centre
     n = nodes.shape[0]
     out = []
-    axes = (0, 2) if symmetric_only else (0, 1, 2)
-    for i in axes:
+    translations = {"all": (0, 1, 2), "symmetric": (0, 2), "antisymmetric": (1,)}[side]
+    rotations = {"all": (0, 1, 2), "symmetric": (1,), "antisymmetric": (0, 2)}[side]
+    for i in translations:
         v = np.zeros((n, 6))
         v[:, i] = 1.0
         out.append(v.ravel())
-    for i in (1,) if symmetric_only else (0, 1, 2):
+    for i in rotations:
         theta = np.eye(3)[i]
         v = np.zeros((n, 6))
         v[:, :3] = np.cross(theta, r)
@@ -132,6 +164,144 @@ def solve_shell(model, n_elastic=20, *, solver="auto", node_blocks=True) -> Shel
         model.length,
     )
     timings = {**sol.seconds, "identification": time.perf_counter() - t1}
+    return ShellModes(sol, ident, time.perf_counter() - t0, timings)
+
+
+def mirror_nodes(full_nodes, half_nodes, length: float) -> tuple[np.ndarray, np.ndarray]:
+    """For each node of a full model, the node of its half model (the y ≥ 0 side) at the same
+    place or at its mirror image, and whether it is the image (y < 0).
+
+    Parameters
+    ----------
+    full_nodes, half_nodes : ndarray, shape (n, 3)
+        Node coordinates [m] of the full and the half model.
+    length : float
+        Carbody length [m]: nodes match to 1e-6·max(1, length), the assembly's own tolerance.
+        A node without its match in the half model is refused.
+    """
+    tol = 1e-6 * max(1.0, float(length))
+    full = np.asarray(full_nodes, dtype=float)
+    mirrored = full[:, 1] < 0.0
+    image = np.column_stack([full[:, 0], np.abs(full[:, 1]), full[:, 2]])
+    keys = np.round(np.vstack([np.asarray(half_nodes, dtype=float), image]) / tol).astype(np.int64)
+    _, inverse = np.unique(keys, axis=0, return_inverse=True)
+    inverse = inverse.ravel()
+    n_half = len(half_nodes)
+    where = np.full(inverse.max() + 1, -1)
+    where[inverse[:n_half]] = np.arange(n_half)
+    node = where[inverse[n_half:]]
+    if np.any(node < 0):
+        raise ValueError(
+            f"{np.count_nonzero(node < 0)} nodes of the full model have no mirror in the half model: "
+            "the two are not the same symmetric carbody and mesh"
+        )
+    return node, mirrored
+
+
+#: Modes each side's first solve finds beyond half of those asked for.
+SIDE_MARGIN = 2
+
+
+def solve_shell_by_halves(
+    full, half, n_elastic=20, *, solver="auto", node_blocks=True, progress=None
+) -> ShellModes:
+    """The full model's lowest ``n_elastic`` elastic modes from its half model, exactly: a
+    carbody symmetric about y = 0 has symmetric and antisymmetric modes only, the half model
+    with U_y = R_x = R_z = 0 on the plane gives the first, with U_x = U_z = R_y = 0 the second,
+    and each mode is mirrored onto the full model's DOFs and mass-normalised on them.
+
+    Each side first finds half the modes and :data:`SIDE_MARGIN` more; a side is solved again
+    for more while fewer than ``n_elastic`` modes lie below the highest frequency both sides
+    have reached. Two solves of half the DOFs cost less than one of the whole (976k-DOF box:
+    see ``python -m benchmarks shell_scale``) and hold a factor of half the size.
+
+    Parameters
+    ----------
+    full, half : ShellModel
+        The same symmetric carbody and mesh, whole and as its y ≥ 0 half (``half.free`` set).
+    n_elastic : int
+        Elastic modes wanted.
+    solver, node_blocks
+        As in :func:`solve_shell`.
+    progress : callable, optional
+        Called after each side's solve.
+
+    Returns
+    -------
+    ShellModes
+        On the full model's DOFs, with its 6 rigid modes, labelled on the full model;
+        ``timings`` add both sides' factorisations and eigen-solutions.
+    """
+    import time
+
+    if full.half or not half.half:
+        raise ValueError("solve_shell_by_halves takes the full model and its half model, in that order")
+    check_fits(
+        f"the modal solution of a {full.n_dofs:,}-DOF shell by its halves",
+        shell_memory_bytes(full.n_dofs, by_halves=True),
+        "coarsen the mesh (a larger mesh size)",
+    )
+    t0 = time.perf_counter()
+    node, mirrored = mirror_nodes(full.nodes, half.nodes, full.length)
+    on_plane = np.flatnonzero(np.abs(half.nodes[:, 1]) < 1e-9 * max(1.0, full.length))
+    every = np.arange(half.n_dofs)
+    want = {side: min(n_elastic, -(-n_elastic // 2) + SIDE_MARGIN) for side in HELD_ON_PLANE}
+    sols, timings = {}, {"factorisation": 0.0, "eigen": 0.0}
+    while True:
+        for side, held_dofs in HELD_ON_PLANE.items():
+            if side in sols and sols[side].elastic_f_hz.size == want[side]:
+                continue
+            free = np.setdiff1d(every, np.concatenate([6 * on_plane + c for c in held_dofs]))
+            K, M = held(half.stiffness, half.mass, free)
+            sols[side] = solve_free_free(
+                K,
+                M,
+                want[side],
+                expected_rigid=3,
+                solver=solver,
+                rigid=rigid_modes(half.nodes, side=side),
+                dofs_per_node=6 if node_blocks else 1,
+            )
+            del K, M
+            for key in timings:
+                timings[key] += sols[side].seconds.get(key, 0.0)
+            if progress is not None:
+                progress()
+        # the modes known to be complete: below the highest frequency a side with modes left unfound reached
+        reached = [s.elastic_f_hz[-1] for side, s in sols.items() if want[side] < n_elastic]
+        bound = min(reached, default=np.inf)
+        known = sum(int(np.count_nonzero(s.elastic_f_hz <= bound)) for s in sols.values())
+        if known >= n_elastic:
+            break
+        short = min(
+            (side for side in sols if want[side] < n_elastic), key=lambda sd: sols[sd].elastic_f_hz[-1]
+        )
+        want[short] = min(n_elastic, want[short] + max(1, n_elastic - known + SIDE_MARGIN))
+    t1 = time.perf_counter()
+    vectors, f, rigid = [], [], []
+    for side, sol in sols.items():
+        sign = np.where(mirrored[:, None], MIRROR if side == "symmetric" else -MIRROR, 1.0)
+        V = (sol.vectors.reshape(half.nodes.shape[0], 6, -1)[node] * sign[:, :, None]).reshape(
+            full.n_dofs, -1
+        )
+        vectors.append(V)
+        f.append(sol.f_hz)
+        rigid.append(np.arange(sol.f_hz.size) < sol.n_rigid)
+    V, f, rigid = np.hstack(vectors), np.concatenate(f), np.concatenate(rigid)
+    order = np.concatenate(
+        [np.flatnonzero(rigid), np.flatnonzero(~rigid)[np.argsort(f[~rigid], kind="stable")]]
+    )
+    keep = order[: int(rigid.sum()) + n_elastic]
+    V, f = V[:, keep], f[keep]
+    V /= np.sqrt(np.einsum("ij,ij->j", V, full.mass @ V))  # unit modal mass on the whole carbody
+    cutoff = next(iter(sols.values())).rigid_cutoff_hz
+    timings["eigen"] += time.perf_counter() - t1  # mirroring and normalising
+    sol = EigenSolution(f, V, int(rigid.sum()), cutoff, dict(timings))
+    t2 = time.perf_counter()
+    ident = identify_modes(
+        full.nodes, full.mass.diagonal(), V[:, sol.n_rigid :], sol.elastic_f_hz, full.length
+    )
+    timings["identification"] = time.perf_counter() - t2
     return ShellModes(sol, ident, time.perf_counter() - t0, timings)
 
 

@@ -787,3 +787,52 @@ def test_the_coarser_levels_solve_only_what_the_kept_modes_need():
     for lab in labels:
         np.testing.assert_allclose(got["modes"][lab]["f_hz"], ref["modes"][lab]["f_hz"], rtol=1e-9)
         assert got["modes"][lab]["rel_error"] == pytest.approx(ref["modes"][lab]["rel_error"], rel=1e-6)
+
+
+def test_the_full_shell_solved_by_its_halves_gives_the_full_solves_modes(monkeypatch):
+    """A symmetric carbody's full model from its two halves (symmetric and antisymmetric
+    conditions on y = 0, mirrored onto the full DOFs) against the full model solved at once,
+    at a strict tolerance: the same 20 modes, frequencies to 1e-9, MAC 1 − 1e-9, the same
+    labels, unit modal mass on the whole carbody and 6 rigid modes."""
+    from carbody.reduction.modes import solve_free_free
+    from carbody.reduction.shell_modes import rigid_modes, solve_shell_by_halves
+
+    carbody = _box((Opening(12.5, 1.0, 0.9, 0.8), Opening(6.0, 2.0, 0.0, 2.0, kind="door")))
+    full, half = assemble_shell(carbody, 0.5), assemble_shell(carbody, 0.5, half=True)
+    ref = solve_free_free(
+        full.stiffness, full.mass, 20, expected_rigid=6, rigid=rigid_modes(full.nodes), tol=1e-12
+    )
+    got = solve_shell_by_halves(full, half, 20)
+    sol = got.solution
+    assert sol.n_rigid == 6 and sol.vectors.shape == (full.n_dofs, 26)
+    np.testing.assert_allclose(sol.elastic_f_hz, ref.elastic_f_hz, rtol=1e-9)
+    V, Vr = got.elastic_vectors, ref.vectors[:, 6:]
+    np.testing.assert_allclose(np.einsum("ij,ij->j", V, full.mass @ V), 1.0, rtol=1e-12)
+    mac = np.diag(V.T @ (full.mass @ Vr)) ** 2
+    assert np.min(mac) > 1 - 1e-9
+    assert got.identification.labels == solve_shell(full, 20).identification.labels
+    R = sol.vectors[:, :6]
+    assert np.abs(full.stiffness @ R).max() <= 1e-9 * abs(full.stiffness).max() * np.abs(R).max()
+    # sides that first find too few modes are solved again until the lowest 20 are known
+    from carbody.reduction import shell_modes
+
+    monkeypatch.setattr(shell_modes, "SIDE_MARGIN", -4)
+    again = solve_shell_by_halves(full, half, 20)
+    np.testing.assert_allclose(again.solution.elastic_f_hz, ref.elastic_f_hz, rtol=1e-9)
+
+
+def test_a_half_that_does_not_mirror_the_full_model_is_refused():
+    from carbody.reduction.shell_modes import rigid_modes, solve_shell_by_halves
+
+    full = assemble_shell(_box(()), 0.5)
+    other = assemble_shell(_box(()), 0.75, half=True)  # another mesh
+    with pytest.raises(ValueError, match="no mirror in the half model"):
+        solve_shell_by_halves(full, other, 10)
+    with pytest.raises(ValueError, match="the full model and its half model"):
+        solve_shell_by_halves(other, full, 10)
+    with pytest.raises(ValueError, match="side must be"):
+        rigid_modes(full.nodes, side="left")
+    # the antisymmetric rigid modes turn about axes in the plane y = 0, the symmetric one about y
+    anti = rigid_modes(full.nodes, side="antisymmetric").reshape(-1, 6, 3)
+    on_plane = np.abs(full.nodes[:, 1]) < 1e-9
+    assert np.all(anti[on_plane][:, [0, 2, 4], :] == 0.0)

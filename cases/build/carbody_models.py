@@ -26,9 +26,10 @@ import numpy as np
 
 from carbody.build.description import PANEL_GROUP_NAMES, CarbodyDescription, carbody_description
 from carbody.build.discretisation import DiscretisationWarning, discretisation_notes, shell_discretisation
+from carbody.build.shell_solve import solve_generated_shell
 from carbody.fem import Beam, assemble_beam, assemble_timoshenko, timoshenko_uniform
 from carbody.fem.sections import box_section, car_section
-from carbody.fem.shell import Opening, ShellCarbody, Wall, assemble_shell
+from carbody.fem.shell import Opening, ShellCarbody, Wall
 from carbody.reduction import ModalBasis, beam_modal_basis, euler_bernoulli_modes
 from carbody.reduction.cache import ModalCache
 from carbody.reduction.shell_modes import shell_modal_basis, solve_shell
@@ -197,24 +198,27 @@ def check_shell_mesh(carbody, mesh_size: float, half: bool, where: str = "") -> 
     def dofs(h):
         return estimated_dofs(carbody, h) // (2 if half else 1)
 
+    def memory(n):  # a symmetric carbody's full model is solved by its halves
+        return shell_memory_bytes(n, by_halves=not half and carbody.symmetric)
+
     budget = memory_budget_bytes()
     n = dofs(mesh_size)
-    need = shell_memory_bytes(n)
+    need = memory(n)
     if need <= budget:
         return n
     lo, hi = mesh_size, max(mesh_size, carbody.length)
-    if shell_memory_bytes(dofs(hi)) > budget:
+    if memory(dofs(hi)) > budget:
         raise ValueError(
             f"{where}the memory budget ({budget / 2**30:.1f} GiB, CARBODY_MEMORY_GB) is too small for any shell mesh"
         )
     for _ in range(40):  # bisection on the element size: the DOFs fall as it grows
         mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if shell_memory_bytes(dofs(mid)) > budget else (lo, mid)
+        lo, hi = (mid, hi) if memory(dofs(mid)) > budget else (lo, mid)
     fit = float(np.ceil(hi * 1e4) / 1e4)
     raise ValueError(
         f"{where}mesh_size_m = {mesh_size:g} m gives about {n:,} DOFs{' (half model)' if half else ''}, whose solution needs "
         f"about {need / 2**30:.1f} GiB, above the budget of {budget / 2**30:.1f} GiB (CARBODY_MEMORY_GB): the finest mesh "
-        f"that fits is mesh_size_m = {fit:g} m (about {dofs(fit):,} DOFs, {shell_memory_bytes(dofs(fit)) / 2**30:.1f} GiB)"
+        f"that fits is mesh_size_m = {fit:g} m (about {dofs(fit):,} DOFs, {memory(dofs(fit)) / 2**30:.1f} GiB)"
     )
 
 
@@ -423,16 +427,18 @@ def _fe_modes(cb: CarbodyDescription, path, req, points, offsets, info, progress
         carbody = shell_carbody(cb, path)
         half = use_half(carbody, req.symmetry, path)
         check_shell_mesh(carbody, req.mesh_size, half, f"{path}: carbody.modes: ")
-        fe = assemble_shell(carbody, req.mesh_size, half=half)
     from tqdm import tqdm
 
     with tqdm(
         total=1 if req.mesh_file else 3,
-        desc=f"shell solves ({fe.n_solved:,} DOFs)",
+        desc="shell solves",
         leave=False,
         disable=not progress,
     ) as bar:
-        sm = solve_shell(fe, n_solve)
+        if req.mesh_file is not None:
+            sm = solve_shell(fe, n_solve)
+        else:
+            fe, sm = solve_generated_shell(carbody, req.mesh_size, half, n_solve)
         bar.update()
         info.update(identification=sm.identification, shell_modes=sm, shell_model=fe)
         basis = shell_modal_basis(fe, sm, points=points, offsets=offsets, damping_ratio=zeta)
@@ -557,13 +563,13 @@ def surface_modes(
     t0 = time.perf_counter()
     if model is not None:
         fe, scale = model, 1.0
+        sm = solve_shell(fe, n_elastic)
     else:
         ref = replace(cb, bending_stiffness_n_m2=EI_REF)
         shell = shell_carbody(ref, path)
         check_shell_mesh(shell, mesh_size, False, f"{path}: carbody.modes: ")
-        fe = assemble_shell(shell, mesh_size, half=False)
+        fe, sm = solve_generated_shell(shell, mesh_size, False, n_elastic)
         scale = float(np.sqrt(cb.bending_stiffness_n_m2 / EI_REF))
-    sm = solve_shell(fe, n_elastic)
     vec = sm.elastic_vectors.reshape(fe.nodes.shape[0], 6, -1)[:, :3, :]
     labels = [lab if lab != "LOCAL" else f"LOCAL-{k + 1}" for k, lab in enumerate(sm.identification.labels)]
     labels = [lab if labels.count(lab) == 1 else f"{lab}-{k + 1}" for k, lab in enumerate(labels)]

@@ -6,9 +6,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from carbody.fem.shell import assemble_shell
+from carbody.build.shell_solve import solve_generated_shell
 from carbody.reduction import ModalBasis
-from carbody.reduction.shell_modes import solve_shell
 
 #: Largest estimated discretisation error [-] of a kept shell mode's frequency before a warning.
 SHELL_ERROR_TOL = 0.005
@@ -34,8 +33,8 @@ def shell_discretisation(carbody, h: float, half: bool, labels, fine, n_solve: i
     levels = []  # (DOFs, identification), coarse to fine
     for size in (4 * h, 2 * h):
         try:
-            fe = assemble_shell(carbody, size, half=half)
-            levels.append((fe.n_solved, solve_shell(fe, n_coarse).identification))
+            fe, sm = solve_generated_shell(carbody, size, half, n_coarse)
+            levels.append((fe.n_solved, sm.identification))
         except ValueError:  # a mesh too coarse to build or identify: one level fewer
             pass
         if done is not None:

@@ -19,7 +19,13 @@ from .model import Panel, ShellModel
 
 def assembly_threads(n_panels: int) -> int:
     """Threads the panels are assembled on: one a panel, at most one a core and 4 (each panel
-    in flight holds its element values)."""
+    in flight holds its element values).
+
+    Parameters
+    ----------
+    n_panels : int
+        Panels to assemble.
+    """
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
     return max(1, min(n_panels, cores, 4))
 
@@ -56,7 +62,17 @@ def _assemble_panels(panels, rho: float, scale: float):
 
 def panel_csr(p, rho: float, n_nodes: int):
     """(K, M) of one panel in CSR on 6 DOFs per node (node-major), from its components
-    (:func:`carbody.fem.shell.forms._panel_components`)."""
+    (:func:`carbody.fem.shell.forms._panel_components`).
+
+    Parameters
+    ----------
+    p : Panel
+        With its bases and ``global_nodes``.
+    rho : float
+        Density [kg/m³] of the mass matrix.
+    n_nodes : int
+        Global nodes.
+    """
     rows, cols, k, m = _panel_components(p, rho)
     return component_csr(rows, cols, k, n_nodes), component_csr(rows, cols, m, n_nodes)
 
