@@ -1,7 +1,8 @@
 """Shell carbody from 20k to 1M DOFs: the time split (assembly, factorisation, eigen-solution,
-identification) and the peak memory of the full model (20 elastic modes) and of its half
-model with symmetry conditions (10 symmetric modes, all the vertical model needs), on the
-default box (25 × 3.0 × 3.5 m); each size in a fresh process. The log–log growth of time and
+identification) and the peak memory of the full model (20 elastic modes, found by its two
+halves as every symmetric carbody's are; the full model solved at once measured beside at
+the finest mesh) and of its half model with symmetry conditions (10 symmetric modes, all the
+vertical model needs), on the default box (25 × 3.0 × 3.5 m); each size in a fresh process. The log–log growth of time and
 memory is fitted and plotted (``out/benchmarks/shell_scale.png``).
 
 Targets at the 0.09 m mesh (975,864 DOFs): the full model under 30 s and 4 GB, its vertical
@@ -23,20 +24,26 @@ RUN = r"""
 import json, resource, time
 from carbody.fem.shell import ShellCarbody, Wall, assemble_shell
 from carbody.fem.sections import box_section
-from carbody.reduction.shell_modes import shell_memory_bytes, solve_shell
+from carbody.reduction.shell_modes import shell_memory_bytes, solve_shell, solve_shell_by_halves
 t_start = time.perf_counter()
-h, half, carbody, blocks = {h}, {half}, {carbody!r}, {blocks}
+h, half, carbody, blocks, whole = {h}, {half}, {carbody!r}, {blocks}, {whole}
 if carbody == "box":
     cb = ShellCarbody(25.0, box_section(3.0, 3.5, 0.12), Wall(0.12, 2.04e9, 0.3, 10.0), mass=36000.0)
 else:  # a shipped vehicle's shell
     from carbody.build.carbody_models import shell_carbody
     from carbody.build.vehicle_file import read_vehicle_file
     cb = shell_carbody(read_vehicle_file(carbody)[1])
-t0 = time.perf_counter(); m = assemble_shell(cb, h, half=half); ta = time.perf_counter() - t0
-estimate = shell_memory_bytes(m.n_solved) / 1e9
-sm = solve_shell(m, 10 if half else 20, node_blocks=blocks)
+by_halves = not half and not whole and cb.symmetric
+t0 = time.perf_counter(); m = assemble_shell(cb, h, half=half)
+halves = assemble_shell(cb, h, half=True) if by_halves else None
+ta = time.perf_counter() - t0
+estimate = shell_memory_bytes(m.n_solved, by_halves=by_halves) / 1e9
+if by_halves:
+    sm = solve_shell_by_halves(m, halves, 20, node_blocks=blocks)
+else:
+    sm = solve_shell(m, 10 if half else 20, node_blocks=blocks)
 k = sm.identification.vert_bend_1
-print(json.dumps({{"carbody": carbody, "node_blocks": blocks, "mesh_size_m": h, "half": half, "dofs": m.n_solved, "assembly_s": ta, **{{k + "_s": v for k, v in sm.timings.items()}},
+print(json.dumps({{"carbody": carbody, "node_blocks": blocks, "by_halves": by_halves, "mesh_size_m": h, "half": half, "dofs": m.n_solved, "assembly_s": ta, **{{k + "_s": v for k, v in sm.timings.items()}},
     "total_s": time.perf_counter() - t_start,
     "peak_rss_gb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e6, "estimate_gb": estimate,
     "vert_bend_1_hz": float(sm.identification.f_hz[k])}}))
@@ -47,8 +54,9 @@ MESH_SIZES = (0.5, 0.3, 0.18, 0.125, 0.09)
 SHIPPED = "shell_with_openings"
 
 
-def _one(h, half, carbody="box", blocks=True):
-    code = RUN.format(h=h, half=half, carbody=carbody, blocks=blocks)
+def _one(h, half, carbody="box", blocks=True, whole=False):
+    # whole: the full model solved at once, not by its halves (the alternative for a symmetric carbody)
+    code = RUN.format(h=h, half=half, carbody=carbody, blocks=blocks, whole=whole)
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
@@ -96,6 +104,7 @@ def run() -> dict:
     h = MESH_SIZES[-1]
     # the alternative in the same run: the factor DOF by DOF (as before node blocks)
     scalar = [_one(h, False, blocks=False), _one(h, True, blocks=False)]
+    whole = [_one(h, False, whole=True), _one(h, False, SHIPPED, whole=True)]
     shipped = [_one(h, False, SHIPPED), _one(h, False, SHIPPED, blocks=False)]
     full = [r for r in rows if not r["half"]]
     half = [r for r in rows if r["half"]]
@@ -120,11 +129,21 @@ def run() -> dict:
             "vert_bend_1_difference": abs(big_half["vert_bend_1_hz"] / big_full["vert_bend_1_hz"] - 1),
         },
         "memory_estimate": {
-            "largest_error": max(abs(r["estimate_gb"] / r["peak_rss_gb"] - 1) for r in rows + shipped[:1]),
-            "met": all(abs(r["estimate_gb"] / r["peak_rss_gb"] - 1) <= 0.15 for r in rows + shipped[:1]),
+            "largest_error": max(
+                abs(r["estimate_gb"] / r["peak_rss_gb"] - 1) for r in rows + shipped[:1] + whole
+            ),
+            "met": all(
+                abs(r["estimate_gb"] / r["peak_rss_gb"] - 1) <= 0.15 for r in rows + shipped[:1] + whole
+            ),
         },
         "scalar_factor": scalar,
+        "whole": whole,
         "shipped": shipped,
+        "halves_speedup": {
+            "box_full": whole[0]["total_s"] / big_full["total_s"],
+            "box_full_memory": whole[0]["peak_rss_gb"] / big_full["peak_rss_gb"],
+            "shipped_full": whole[1]["total_s"] / shipped[0]["total_s"],
+        },
         "node_blocks_speedup": {
             "box_full": scalar[0]["total_s"] / big_full["total_s"],
             "box_half": scalar[1]["total_s"] / big_half["total_s"],
@@ -138,9 +157,11 @@ def report(results: dict) -> str:
         "shell scale (box unless named; each size a fresh process; PARDISO in 6-DOF node blocks unless 'DOF by DOF'): "
         "h [m], DOFs, assembly / factorisation / eigen / identification / total [s], peak GB"
     ]
-    for r in results["rows"] + results["scalar_factor"] + results["shipped"]:
-        name = ("" if r["carbody"] == "box" else r["carbody"] + " ") + (
-            "" if r["node_blocks"] else "DOF by DOF "
+    for r in results["rows"] + results["scalar_factor"] + results["whole"] + results["shipped"]:
+        name = (
+            ("" if r["carbody"] == "box" else r["carbody"] + " ")
+            + ("" if r["node_blocks"] else "DOF by DOF ")
+            + ("by halves " if r.get("by_halves") else ("" if r["half"] else "at once "))
         )
         lines.append(
             f"  {name}{'half' if r['half'] else 'full'} {r['mesh_size_m']:.3f} {r['dofs']:>9,}  {r['assembly_s']:6.1f} {r['factorisation_s']:6.1f} "
@@ -164,6 +185,12 @@ def report(results: dict) -> str:
     lines.append(
         "  node blocks against DOF by DOF, whole run: box full {:.2f}x, box half {:.2f}x, {} full {:.2f}x".format(
             b["box_full"], b["box_half"], SHIPPED, b["shipped_full"]
+        )
+    )
+    b = results["halves_speedup"]
+    lines.append(
+        "  full model by its halves against at once, whole run: box {:.2f}x faster, {:.2f}x less memory; {} {:.2f}x".format(
+            b["box_full"], b["box_full_memory"], SHIPPED, b["shipped_full"]
         )
     )
     m = results["memory_estimate"]
