@@ -31,14 +31,17 @@ class ShellModes:
 
 #: Peak memory of a shell's assembly and modal solution, bytes = BASE + PER_DOF · DOFs (the DOFs
 #: solved), fitted to the peaks ``python -m benchmarks shell_scale`` measures with PARDISO in
-#: node blocks (box carbody, full model 20 modes, half model 10; each size a fresh process):
-#: 0.17 GB at 16k DOFs, 0.25 at 32k, 0.52 at 89k, 1.30 at 254k, 2.39 at 488k (half), 4.91 at
-#: 976k, and the shipped carbody with openings 4.55 at 951k; the estimate is within +7 % / −2 %
-#: of each. SuperLU's factor takes about 4 times PARDISO's (1.6 GB against 0.48 GB at 85k).
+#: node blocks (box carbody, full model 20 modes solved at once, half model 10; each size a
+#: fresh process): 0.18 GB at 16k DOFs, 0.32 at 45k, 0.70 at 127k, 1.24 at 250k, 2.39 at 488k
+#: (half), 4.84 at 976k, and the shipped carbody with openings 4.48 at 951k; the estimate is
+#: within +6 % / −0 % of each. SuperLU's factor takes about 4 times PARDISO's (1.6 GB against
+#: 0.48 GB at 85k).
 SHELL_MEMORY_BASE = 0.1e9
 SHELL_MEMORY_PER_DOF = {"pardiso": 4.85e3, "superlu": 2.0e4}
 #: What a full model solved by its halves holds beside a half's solution: its own K, M and its
-#: modes, bytes per full-model DOF (976k-DOF box: 3.35 GB measured).
+#: modes, bytes per full-model DOF (measured by the same benchmark: 0.21 GB at 32k DOFs, 0.43 at
+#: 89k, 0.91 at 254k, 1.77 at 500k, 3.35 at 976k, the shipped carbody 3.31 at 951k; the
+#: estimate within +5 % / −8 % of each).
 SHELL_MEMORY_WHOLE_PER_DOF = 0.9e3
 
 
