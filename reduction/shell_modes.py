@@ -205,9 +205,7 @@ def mirror_nodes(full_nodes, half_nodes, length: float) -> tuple[np.ndarray, np.
 SIDE_MARGIN = 2
 
 
-def solve_shell_by_halves(
-    full, half, n_elastic=20, *, solver="auto", node_blocks=True, progress=None
-) -> ShellModes:
+def solve_shell_by_halves(full, half, n_elastic=20, *, solver="auto", node_blocks=True) -> ShellModes:
     """The full model's lowest ``n_elastic`` elastic modes from its half model, exactly: a
     carbody symmetric about y = 0 has symmetric and antisymmetric modes only, the half model
     with U_y = R_x = R_z = 0 on the plane gives the first, with U_x = U_z = R_y = 0 the second,
@@ -226,8 +224,6 @@ def solve_shell_by_halves(
         Elastic modes wanted.
     solver, node_blocks
         As in :func:`solve_shell`.
-    progress : callable, optional
-        Called after each side's solve.
 
     Returns
     -------
@@ -239,6 +235,8 @@ def solve_shell_by_halves(
 
     if full.half or not half.half:
         raise ValueError("solve_shell_by_halves takes the full model and its half model, in that order")
+    if isinstance(n_elastic, bool) or int(n_elastic) != n_elastic or n_elastic < 1:
+        raise ValueError(f"n_elastic must be a positive integer, got {n_elastic!r}")
     check_fits(
         f"the modal solution of a {full.n_dofs:,}-DOF shell by its halves",
         shell_memory_bytes(full.n_dofs, by_halves=True),
@@ -268,8 +266,6 @@ def solve_shell_by_halves(
             del K, M
             for key in timings:
                 timings[key] += sols[side].seconds.get(key, 0.0)
-            if progress is not None:
-                progress()
         # the modes known to be complete: below the highest frequency a side with modes left unfound reached
         reached = [s.elastic_f_hz[-1] for side, s in sols.items() if want[side] < n_elastic]
         bound = min(reached, default=np.inf)

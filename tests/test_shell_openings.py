@@ -830,6 +830,8 @@ def test_a_half_that_does_not_mirror_the_full_model_is_refused():
         solve_shell_by_halves(full, other, 10)
     with pytest.raises(ValueError, match="the full model and its half model"):
         solve_shell_by_halves(other, full, 10)
+    with pytest.raises(ValueError, match="n_elastic must be a positive integer, got 0"):
+        solve_shell_by_halves(full, assemble_shell(_box(()), 0.5, half=True), 0)
     with pytest.raises(ValueError, match="side must be"):
         rigid_modes(full.nodes, side="left")
     # the antisymmetric rigid modes turn about axes in the plane y = 0, the symmetric one about y
