@@ -34,7 +34,7 @@ else:  # a shipped vehicle's shell
     from carbody.build.vehicle_file import read_vehicle_file
     cb = shell_carbody(read_vehicle_file(carbody)[1])
 by_halves = not half and not whole and cb.symmetric
-t0 = time.perf_counter(); m = assemble_shell(cb, h, half=half)
+t0 = time.perf_counter(); m = assemble_shell(cb, h, half=half, matrices=not by_halves)
 halves = assemble_shell(cb, h, half=True) if by_halves else None
 ta = time.perf_counter() - t0
 estimate = shell_memory_bytes(m.n_solved, by_halves=by_halves) / 1e9

@@ -38,11 +38,10 @@ class ShellModes:
 #: 0.48 GB at 85k).
 SHELL_MEMORY_BASE = 0.1e9
 SHELL_MEMORY_PER_DOF = {"pardiso": 4.85e3, "superlu": 2.0e4}
-#: What a full model solved by its halves holds beside a half's solution: its own K, M and its
-#: modes, bytes per full-model DOF (measured by the same benchmark: 0.21 GB at 32k DOFs, 0.43 at
-#: 89k, 0.91 at 254k, 1.77 at 500k, 3.35 at 976k, the shipped carbody 3.31 at 951k; the
-#: estimate within +5 % / −8 % of each).
-SHELL_MEMORY_WHOLE_PER_DOF = 0.9e3
+#: What a full model solved by its halves holds beside a half's solution: its modes on the
+#: whole, bytes per full-model DOF (its K and M are not assembled; 976k-DOF box: 2.67 GB
+#: measured, 0.36 GB at 89k).
+SHELL_MEMORY_WHOLE_PER_DOF = 0.2e3
 
 
 def shell_memory_bytes(n_dofs: int, by_halves: bool = False) -> float:
@@ -56,7 +55,7 @@ def shell_memory_bytes(n_dofs: int, by_halves: bool = False) -> float:
     by_halves : bool
         The full model of a symmetric carbody solved as its two halves
         (:func:`solve_shell_by_halves`): one half's solution at a time, beside the whole
-        model's matrices and modes.
+        model's modes.
     """
     per_dof = SHELL_MEMORY_PER_DOF["pardiso" if pardiso_available() else "superlu"]
     if by_halves:
@@ -137,6 +136,11 @@ def solve_shell(model, n_elastic=20, *, solver="auto", node_blocks=True) -> Shel
     returned on every DOF (zero where the conditions hold)."""
     import time
 
+    if model.stiffness is None:
+        raise ValueError(
+            "this shell model was built without its matrices (for its mesh alone): assemble it with "
+            "matrices=True to solve it, or solve its half model's carbody by solve_shell_by_halves"
+        )
     n = model.n_solved
     check_fits(
         f"the modal solution of a {n:,}-DOF shell",
@@ -201,6 +205,23 @@ def mirror_nodes(full_nodes, half_nodes, length: float) -> tuple[np.ndarray, np.
     return node, mirrored
 
 
+def mirrored_mass_diagonal(half, node) -> np.ndarray:
+    """The full model's mass diagonal from its half model's: each full node takes its half
+    node's (``node`` as :func:`mirror_nodes` gives it), a node on y = 0 twice it (the panels of
+    both sides meet there, and a mass on the plane is shared half and half).
+
+    Parameters
+    ----------
+    half : ShellModel
+        The half model.
+    node : ndarray of int
+        The half node of every full node.
+    """
+    d = half.mass.diagonal().reshape(-1, 6)
+    on_plane = np.abs(half.nodes[:, 1]) < 1e-9 * max(1.0, half.length)
+    return (d * np.where(on_plane, 2.0, 1.0)[:, None])[node].ravel()
+
+
 #: Modes each side's first solve finds beyond half of those asked for.
 SIDE_MARGIN = 2
 
@@ -219,7 +240,8 @@ def solve_shell_by_halves(full, half, n_elastic=20, *, solver="auto", node_block
     Parameters
     ----------
     full, half : ShellModel
-        The same symmetric carbody and mesh, whole and as its y ≥ 0 half (``half.free`` set).
+        The same symmetric carbody and mesh, whole and as its y ≥ 0 half (``half.free`` set);
+        the full model's matrices are not read (it may be built without them).
     n_elastic : int
         Elastic modes wanted.
     solver, node_blocks
@@ -291,14 +313,16 @@ def solve_shell_by_halves(full, half, n_elastic=20, *, solver="auto", node_block
         [np.flatnonzero(rigid), np.flatnonzero(~rigid)[np.argsort(f[~rigid], kind="stable")]]
     )
     keep = order[: int(rigid.sum()) + n_elastic]
-    V, f = V[:, keep], f[keep]
-    V /= np.sqrt(np.einsum("ij,ij->j", V, full.mass @ V))  # unit modal mass on the whole carbody
+    # each side's modes are unit-mass on the half, and the whole carbody carries twice the
+    # half's mass in every mirrored pair of DOFs (on y = 0, both sides' panels): the mirrored
+    # mode has twice the modal mass
+    V, f = V[:, keep] / np.sqrt(2.0), f[keep]
     cutoff = next(iter(sols.values())).rigid_cutoff_hz
     timings["eigen"] += time.perf_counter() - t1  # mirroring and normalising
     sol = EigenSolution(f, V, int(rigid.sum()), cutoff, dict(timings))
     t2 = time.perf_counter()
     ident = identify_modes(
-        full.nodes, full.mass.diagonal(), V[:, sol.n_rigid :], sol.elastic_f_hz, full.length
+        full.nodes, mirrored_mass_diagonal(half, node), V[:, sol.n_rigid :], sol.elastic_f_hz, full.length
     )
     timings["identification"] = time.perf_counter() - t2
     return ShellModes(sol, ident, time.perf_counter() - t0, timings)

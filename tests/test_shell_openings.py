@@ -813,6 +813,24 @@ def test_the_full_shell_solved_by_its_halves_gives_the_full_solves_modes(monkeyp
     assert got.identification.labels == solve_shell(full, 20).identification.labels
     R = sol.vectors[:, :6]
     assert np.abs(full.stiffness @ R).max() <= 1e-9 * abs(full.stiffness).max() * np.abs(R).max()
+    # the full model built for its mesh alone (no K, M) gives the same: the mode's mass and
+    # the identification's weights come from the half
+    from carbody.reduction.shell_modes import mirror_nodes, mirrored_mass_diagonal
+
+    bare = assemble_shell(carbody, 0.5, matrices=False)
+    assert bare.stiffness is None and bare.mass is None and bare.n_dofs == full.n_dofs
+    np.testing.assert_array_equal(bare.nodes, full.nodes)
+    np.testing.assert_array_equal(bare.floor_nodes, full.floor_nodes)
+    node, _ = mirror_nodes(full.nodes, half.nodes, full.length)
+    diag = full.mass.diagonal()
+    np.testing.assert_allclose(mirrored_mass_diagonal(half, node), diag, rtol=1e-12, atol=1e-12 * diag.max())
+    from_bare = solve_shell_by_halves(bare, half, 20)
+    np.testing.assert_allclose(
+        from_bare.solution.vectors, sol.vectors, rtol=0, atol=1e-9 * np.abs(sol.vectors).max()
+    )
+    assert from_bare.identification.labels == got.identification.labels
+    with pytest.raises(ValueError, match="built without its matrices"):
+        solve_shell(bare, 10)
     # sides that first find too few modes are solved again until the lowest 20 are known
     from carbody.reduction import shell_modes
 

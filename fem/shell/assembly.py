@@ -39,9 +39,9 @@ def _panel_basis(p) -> None:
     p.xyz = p.origin[None, :] + loc[0][:, None] * t1[None, :] + loc[1][:, None] * t2[None, :]
 
 
-def _assemble_panels(panels, rho: float, scale: float):
+def _assemble_panels(panels, rho: float, scale: float, matrices: bool = True):
     """K, M and the merged global nodes of a list of flat panels (each with its ``wall``; each
-    gets ``global_nodes``)."""
+    gets ``global_nodes``); without ``matrices``, K and M are None."""
     with ThreadPoolExecutor(assembly_threads(len(panels))) as pool:
         list(pool.map(_panel_basis, panels))
     allc = np.vstack([p.xyz for p in panels])
@@ -54,6 +54,8 @@ def _assemble_panels(panels, rho: float, scale: float):
         ns = p.xyz.shape[0]
         p.global_nodes = inverse.ravel()[start : start + ns]
         start += ns
+    if not matrices:
+        return None, None, nodes
     K, M = panel_sum(panels, rho, n_nodes)
     # K and M are symmetric to the bit by construction (every block pair is an exact transpose
     # pair, T is applied symmetrically, and the panels are summed in one order; a test checks it)
@@ -170,14 +172,19 @@ def estimated_dofs(carbody: ShellCarbody, mesh_size: float) -> int:
     return 6 * nodes
 
 
-def assemble_shell(carbody: ShellCarbody, mesh_size: float, *, half: bool = False) -> ShellModel:
+def assemble_shell(
+    carbody: ShellCarbody, mesh_size: float, *, half: bool = False, matrices: bool = True
+) -> ShellModel:
     """Assemble K and M of the shell carbody with panels of about ``mesh_size`` [m] elements.
 
     ``half``: only the y ≥ 0 side of a symmetric carbody with symmetry conditions on y = 0,
     whose modes are the full model's symmetric ones (vertical bending among them) at about
     half the DOFs; the mesh is the full model's own half (its floor and roof always have a
     mesh line on y = 0). A mesh whose DOF count (estimated first) exceeds
-    :data:`MAX_SHELL_DOFS` is refused.
+    :data:`MAX_SHELL_DOFS` is refused. Without ``matrices`` the model has its mesh, nodes
+    and panels but no K and M (None): the full model of a symmetric carbody whose modes come
+    from its half (:func:`carbody.reduction.shell_modes.solve_shell_by_halves`) needs no more,
+    and its assembly is most of the time and memory of building it.
     """
     h = positive("mesh_size", mesh_size, "m")
     if half and not carbody.symmetric:
@@ -191,20 +198,20 @@ def assemble_shell(carbody: ShellCarbody, mesh_size: float, *, half: bool = Fals
             "use a larger mesh size"
         )
     panels = _panels(carbody, h, half)
-    K, M, nodes = _assemble_panels(panels, 1.0, carbody.length)  # M is linear in ρ: scaled below
+    K, M, nodes = _assemble_panels(panels, 1.0, carbody.length, matrices)  # M is linear in ρ: scaled below
     rho = carbody.wall.density
     if carbody.mass is not None:  # smeared: the walls left after the openings carry the mass
         rho = carbody.mass / (
             (2 if half else 1) * sum(p.wall.thickness * float(np.sum(p.full.dx)) for p in panels)
         )
-    M = M * rho
+    M = None if M is None else M * rho
     free = None
     if half:
         on_plane = np.flatnonzero(np.abs(nodes[:, 1]) < 1e-9 * carbody.length)
         fixed = np.concatenate([6 * on_plane + c for c in (1, 3, 5)])  # U_y, R_x, R_z
         free = np.setdiff1d(np.arange(6 * nodes.shape[0]), fixed)
     floor_nodes = np.unique(panels[0].global_nodes)
-    if carbody.lumped:
+    if carbody.lumped and matrices:
         M = M.tolil()
         on_line = floor_nodes[np.abs(nodes[floor_nodes, 1]) < 1e-9]
         share = 0.5 if half else 1.0  # a mass on the plane of symmetry: half of it on each side

@@ -59,8 +59,9 @@ class ShellModel:
 
     Attributes
     ----------
-    stiffness, mass : scipy.sparse.csr_matrix
-        On 6 DOFs per node, ordered node-major: (Ux, Uy, Uz, Rx, Ry, Rz).
+    stiffness, mass : scipy.sparse.csr_matrix or None
+        On 6 DOFs per node, ordered node-major: (Ux, Uy, Uz, Rx, Ry, Rz); None for a model
+        assembled without its matrices (``assemble_shell(..., matrices=False)``).
     nodes : ndarray, shape (n_nodes, 3)
         x along the carbody (0…L), y lateral, z up (floor at 0) [m].
     floor_nodes : ndarray of int
@@ -91,7 +92,7 @@ class ShellModel:
 
     @property
     def n_dofs(self) -> int:
-        return self.stiffness.shape[0]
+        return 6 * self.nodes.shape[0]
 
     @property
     def half(self) -> bool:
