@@ -423,15 +423,16 @@ def _fe_modes(cb: CarbodyDescription, path, req, points, offsets, info, progress
         from carbody.fem.shell import assemble_shell_mesh
 
         fe = assemble_shell_mesh(meshio.read(req.mesh_file), shell_carbody(cb, path).wall, mass=cb.mass_kg)
+        n_dofs = fe.n_solved
     else:
         carbody = shell_carbody(cb, path)
         half = use_half(carbody, req.symmetry, path)
-        check_shell_mesh(carbody, req.mesh_size, half, f"{path}: carbody.modes: ")
+        n_dofs = check_shell_mesh(carbody, req.mesh_size, half, f"{path}: carbody.modes: ")
     from tqdm import tqdm
 
     with tqdm(
         total=1 if req.mesh_file else 3,
-        desc="shell solves",
+        desc=f"shell solves (about {n_dofs:,} DOFs)",
         leave=False,
         disable=not progress,
     ) as bar:
