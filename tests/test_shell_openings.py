@@ -831,6 +831,12 @@ def test_the_full_shell_solved_by_its_halves_gives_the_full_solves_modes(monkeyp
     assert from_bare.identification.labels == got.identification.labels
     with pytest.raises(ValueError, match="built without its matrices"):
         solve_shell(bare, 10)
+    from carbody.reduction.shell_modes import shell_memory_bytes
+
+    # the estimate by halves: one half's solution beside the whole's modes, well below the whole's
+    n = full.n_dofs
+    assert shell_memory_bytes(n // 2) < shell_memory_bytes(n, by_halves=True) < shell_memory_bytes(n)
+    assert shell_memory_bytes(10**6, by_halves=True) < 0.6 * shell_memory_bytes(10**6)
     # sides that first find too few modes are solved again until the lowest 20 are known
     from carbody.reduction import shell_modes
 
