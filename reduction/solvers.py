@@ -183,15 +183,33 @@ class PardisoPublicFactor:
 _PARDISO = {}
 
 
+def _point_pypardiso_at_mkl():
+    """Name the MKL runtime beside this Python to pypardiso (``PYPARDISO_MKL_RT``), unless the
+    environment already names one: without it, every pypardiso solver, the one its import
+    makes among them, asks ``ctypes.util.find_library`` and then walks the installation's
+    ``lib`` tree (about 0.3 s each; importing pypardiso took 0.69 s and a second solver 0.27 s
+    more, against 0.34 s for the import with the library named)."""
+    import glob
+    import os
+    import sys
+
+    if "PYPARDISO_MKL_RT" in os.environ:
+        return
+    found = sorted(glob.glob(os.path.join(sys.prefix, "lib", "libmkl_rt.so*")), key=len)
+    if found:
+        os.environ["PYPARDISO_MKL_RT"] = found[0]
+
+
 def _pardiso_probe():
-    """(available, has the solve-phase handle), found once: every ``PyPardisoSolver()`` searches
-    the installation for the MKL library (a file-system walk of about 0.3 s), so the first
-    one's library entry is kept (``_PARDISO["solver"]``) for every :class:`PardisoFactor`."""
+    """(available, has the solve-phase handle), found once: the solver pypardiso's import makes
+    (``pypardiso.ps``) is kept (``_PARDISO["solver"]``) for its MKL entry point, which every
+    :class:`PardisoFactor` calls with its own state."""
     if "probe" not in _PARDISO:
         try:
-            from pypardiso import PyPardisoSolver
+            _point_pypardiso_at_mkl()
+            import pypardiso
 
-            solver = PyPardisoSolver()
+            solver = pypardiso.ps
             handle = hasattr(solver, "_mkl_pardiso")
             _PARDISO["probe"] = (True, handle)
             if handle:

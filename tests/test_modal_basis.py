@@ -1,6 +1,7 @@
 """ModalBasis: analytical vs FE, normalisation, sign rule, sampling, files."""
 
 import json
+import os
 import subprocess
 import sys
 
@@ -173,6 +174,37 @@ def test_every_factorisation_solves_the_same_system():
     assert factorize(A, "superlu").name == "superlu"
     with pytest.raises(ValueError, match="solver must be"):
         factorize(A, "cholmod")
+
+
+def test_pardiso_is_found_without_searching_the_installation():
+    """The MKL runtime beside this Python is named to pypardiso before its import, so neither
+    ``find_library`` nor a walk of the installation runs (each about 0.3 s a process); a name
+    the environment already gives is kept."""
+    pytest.importorskip("pypardiso")
+    code = """
+import ctypes.util, glob, os
+def refuse(*a, **k):
+    raise AssertionError("searched for the MKL library")
+ctypes.util.find_library = refuse
+walk = glob.glob
+glob.glob = lambda p, *a, recursive=False, **k: refuse() if recursive else walk(p, *a, **k)
+from carbody.reduction.solvers import _pardiso_probe
+print(_pardiso_probe(), os.path.isfile(os.environ["PYPARDISO_MKL_RT"]))
+"""
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["(True,", "True)", "True"]
+    given = subprocess.run(
+        [
+            sys.executable,
+            "-c",
+            "import os; from carbody.reduction.solvers import _point_pypardiso_at_mkl as p; p(); print(os.environ['PYPARDISO_MKL_RT'])",
+        ],
+        capture_output=True,
+        text=True,
+        check=True,
+        env={**os.environ, "PYPARDISO_MKL_RT": "/given/libmkl_rt.so"},
+    )
+    assert given.stdout.strip() == "/given/libmkl_rt.so"
 
 
 def test_the_rooms_of_cases_import_one_way():
