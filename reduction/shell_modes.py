@@ -122,13 +122,13 @@ def held(K, M, free):
         lens = A.indptr[gone + 1] - A.indptr[gone]
         runs = np.repeat(A.indptr[gone] - np.cumsum(lens) + lens, lens) + np.arange(lens.sum())
         data[runs] = 0.0
-        out.append((data, runs, lens))
-    data, runs, lens = out[0]
+        out.append((A, data, runs, lens))
+    _, data, runs, lens = out[0]
     diag = runs[K.indices[runs] == np.repeat(gone, lens)]
     if diag.size != gone.size:
         raise ValueError("a held DOF has no diagonal entry in the stiffness pattern")
     data[diag] = np.mean(np.abs(K.diagonal()[keep]))
-    return tuple(sp.csr_matrix((d, A.indices, A.indptr), shape=A.shape) for (d, _, _), A in zip(out, (K, M)))
+    return tuple(sp.csr_matrix((d, A.indices, A.indptr), shape=A.shape) for A, d, _, _ in out)
 
 
 def solve_shell(model, n_elastic=20, *, solver="auto", node_blocks=True) -> ShellModes:
