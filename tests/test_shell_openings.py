@@ -654,6 +654,31 @@ def test_the_shell_solved_in_node_blocks_gives_the_scalar_solvers_modes(half):
     assert np.min(np.diag(mac)) > 1 - 1e-9
 
 
+def test_the_mass_product_split_over_threads_is_the_one_thread_product(monkeypatch):
+    """The Lanczos iteration's mass products on row blocks over threads (a large model's) are
+    the one-thread products to the bit, and the modes are the same."""
+    from carbody.reduction import modes
+    from carbody.reduction.shell_modes import held, rigid_modes
+
+    m = assemble_shell(_box(()), 0.5, half=True)
+    K, M = held(m.stiffness, m.mass, m.free)
+    X = np.random.default_rng(2).standard_normal((m.n_dofs, 3))
+    split = modes.RowSplitProduct(M, 3)
+    assert len(split.blocks) == 3
+    np.testing.assert_array_equal(split @ X, M @ X)
+    np.testing.assert_array_equal(split @ X[:, 0], M @ X[:, 0])
+    split.close()
+    R = rigid_modes(m.nodes, symmetric_only=True)
+    one = modes.solve_free_free(K, M, 6, expected_rigid=3, rigid=R, dofs_per_node=6)
+    monkeypatch.setattr(modes, "SPLIT_PRODUCT_ROWS", 1)
+    with modes._mass_product(M) as Mp:
+        assert isinstance(Mp, modes.RowSplitProduct) or len(os.sched_getaffinity(0)) < 2
+    threaded = modes.solve_free_free(K, M, 6, expected_rigid=3, rigid=R, dofs_per_node=6)
+    # PARDISO's threads sum in no fixed order, so whole solves agree to round-off, not to the bit
+    np.testing.assert_allclose(threaded.f_hz, one.f_hz, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(np.abs(np.sum(threaded.vectors * (M @ one.vectors), axis=0)), 1.0, rtol=1e-10)
+
+
 def test_held_dofs_need_their_diagonal_in_the_pattern():
     import scipy.sparse as sp
 
