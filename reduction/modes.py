@@ -258,7 +258,7 @@ def _rigid_basis(K, M, rigid) -> np.ndarray:
     if R.ndim != 2 or R.shape[0] != K.shape[0]:
         raise ValueError(f"rigid modes must be an array (n_dofs, r) with n_dofs = {K.shape[0]}")
     kr = np.abs(K @ R).max()
-    scale = abs(K).max() * np.abs(R).max()
+    scale = np.abs(K.data).max() * np.abs(R).max()  # K is CSR here: no |K| matrix built
     if not kr <= 1e-9 * scale:
         raise ValueError(
             f"the given rigid-body modes are not null vectors of K (|K R| = {kr:.3g} against {scale:.3g})"
