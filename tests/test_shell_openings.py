@@ -470,6 +470,34 @@ def test_the_shifted_factor_built_from_triangles_solves_the_shifted_system(metho
     assert np.linalg.norm(A @ x - b) < 1e-8 * np.linalg.norm(b)
 
 
+def test_refine_solves_a_symmetric_full_model_by_its_halves(tmp_path, monkeypatch):
+    """Every full level of ``carbody refine`` goes through the halves (no whole K and M), and
+    its frequencies are the whole model's solved at once."""
+    import json
+
+    from carbody.build import shell_solve
+    from carbody.reduction.shell_modes import solve_shell
+
+    calls = []
+    by_halves = shell_solve.solve_shell_by_halves
+
+    def spy(full, half, n, **kw):
+        calls.append((full.stiffness is None, full.n_dofs))
+        return by_halves(full, half, n, **kw)
+
+    monkeypatch.setattr(shell_solve, "solve_shell_by_halves", spy)
+    args = ["refine", "shell_with_openings", "--model", "shell", "--levels", "3", "--mesh-size", "2.5"]
+    assert main([*args, "--symmetry", "full", "--out", str(tmp_path)]) == 0
+    rows = json.loads((tmp_path / "refine.json").read_text())["levels"]
+    assert [c[1] for c in calls] == [r["n_dofs"] for r in rows] and all(c[0] for c in calls)
+    whole = solve_shell(assemble_shell(shell_carbody(read_vehicle_file("shell_with_openings")[1]), 0.625), 20)
+    for lab in ("VERT-BEND-1", "TORSION-1"):
+        k = whole.identification.find(lab)[0]
+        got = rows[2][f"{lab.lower().replace('-', '_')}_hz"]
+        assert got == pytest.approx(whole.identification.f_hz[k], rel=1e-9)
+    assert rows[2]["assembly_s"] > 0 and rows[2]["seconds"] >= rows[2]["assembly_s"]
+
+
 def test_refine_follows_the_first_torsion_mode_on_the_files_full_model(tmp_path):
     import json
 

@@ -9,15 +9,14 @@ from types import SimpleNamespace
 import numpy as np
 
 from carbody.build.carbody_models import check_shell_mesh, shell_carbody, timoshenko_beam, use_half
+from carbody.build.shell_solve import solve_generated_shell
 from carbody.build.vehicle_file import read_vehicle_file
 from carbody.conventions import FORMAT_VERSION
 from carbody.fem import assemble_beam, assemble_timoshenko
-from carbody.fem.shell import assemble_shell
 from carbody.reduction import euler_bernoulli_modes, refinement_study
 from carbody.reduction.analytical import timoshenko_free_free_hz
 from carbody.reduction.identify import mac
 from carbody.reduction.refine import discretisation_error, fitted_rate
-from carbody.reduction.shell_modes import solve_shell
 from carbody.reports import plots
 from carbody.reports.output import write_csv, write_json
 
@@ -77,9 +76,9 @@ def _shell_level(carbody, h, x_common, half, labels):
 
     t0 = time.perf_counter()
     check_shell_mesh(carbody, float(h), half, "carbody refine: ")
-    m = assemble_shell(carbody, float(h), half=half)
-    assembly = time.perf_counter() - t0
-    sm = solve_shell(m, 12 if half else 20)
+    # a symmetric carbody's full model by its two halves, as every generated shell's
+    m, sm = solve_generated_shell(carbody, float(h), half, 12 if half else 20)
+    assembly = time.perf_counter() - t0 - sm.seconds  # the models' assembly (both, by halves)
     ident = sm.identification
     k1 = ident.vert_bend_1
     row = {
