@@ -20,6 +20,7 @@ PARDISO is missing altogether, SuperLU is the fallback, and the choice is report
 from __future__ import annotations
 
 import ctypes
+import os
 
 import numpy as np
 import scipy.sparse as sp
@@ -112,6 +113,11 @@ class PardisoFactor:
         iparm[7] = 0  # no iterative refinement steps
         iparm[9] = 8  # pivot perturbation 1e-8
         iparm[34] = 1  # zero-based indices
+        if reproducible_factorisations():
+            # MKL's conditional numerical reproducibility on this many threads; the parallel
+            # METIS would rule it out (it schedules its threads dynamically)
+            iparm[1] = 2
+            iparm[33] = max(1, int(_PARDISO["solver"].libmkl.MKL_Get_Max_Threads()))
         self._call(12, np.zeros((self.n, 1)))
 
     def _call(self, phase, b):
@@ -173,11 +179,28 @@ class PardisoPublicFactor:
         self._ps = PyPardisoSolver(mtype=2)
         for i, v in ((2, 2), (8, 0), (10, 8)):  # METIS, no refinement, pivot perturbation 1e-8
             self._ps.set_iparm(i, v)
+        if reproducible_factorisations():  # see PardisoFactor (pypardiso counts from 1)
+            self._ps.set_iparm(34, max(1, int(self._ps.libmkl.MKL_Get_Max_Threads())))
         self._A = A if upper else _upper(A)
         self._ps.factorize(self._A)
 
     def solve(self, b):
         return self._ps.solve(self._A, np.asarray(b, dtype=float))
+
+
+def reproducible_factorisations() -> bool:
+    """``CARBODY_REPRODUCIBLE``: ``1`` factors with PARDISO in MKL's conditional numerical
+    reproducibility mode, so a shell solve gives the same bits from run to run on one machine
+    and thread count; ``0`` (the default) lets PARDISO's threads sum in the order they finish,
+    which moves the modes by round-off from one run to the next (frequencies about 1e-14) and is
+    faster: 488k-DOF half model, 12 modes, factorisation 4.7-5.8 s against 5.9-6.2 s and
+    eigen-solution 8.0-9.9 s against 11.9-12.1 s."""
+    text = os.environ.get("CARBODY_REPRODUCIBLE", "0")
+    if text not in ("0", "1"):
+        raise ValueError(
+            f"CARBODY_REPRODUCIBLE = {text!r}: give 1 (the same bits from run to run) or 0 (the default)"
+        )
+    return text == "1"
 
 
 _PARDISO = {}

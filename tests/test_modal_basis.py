@@ -207,6 +207,41 @@ print(_pardiso_probe(), os.path.isfile(os.environ["PYPARDISO_MKL_RT"]))
     assert given.stdout.strip() == "/given/libmkl_rt.so"
 
 
+def test_reproducible_factorisations_give_the_same_bits_from_run_to_run(monkeypatch):
+    """With ``CARBODY_REPRODUCIBLE=1`` PARDISO factors in MKL's reproducible mode (serial METIS,
+    its thread count given), and a shell solve in two fresh processes gives the same bits; any
+    other value than 0 or 1 is refused with the variable named."""
+    pytest.importorskip("pypardiso")
+    from carbody.reduction.solvers import reproducible_factorisations
+
+    code = """
+import hashlib
+import scipy.sparse as sp
+from carbody.fem.sections import box_section
+from carbody.fem.shell import ShellCarbody, Wall, assemble_shell
+from carbody.reduction.shell_modes import solve_shell
+from carbody.reduction.solvers import PardisoFactor
+cb = ShellCarbody(25.0, box_section(3.0, 3.5, 0.12), Wall(0.12, 2.04e9, 0.3, 10.0), mass=36000.0)
+s = solve_shell(assemble_shell(cb, 0.5, half=True), 6)
+f = PardisoFactor(sp.identity(4, format="csr") * 2.0)
+print(hashlib.sha1(s.solution.vectors.tobytes()).hexdigest(), f._iparm[1], f._iparm[33])
+"""
+
+    def run(value):
+        env = {**os.environ, "CARBODY_REPRODUCIBLE": value}
+        out = subprocess.run(
+            [sys.executable, "-c", code], capture_output=True, text=True, check=True, env=env
+        )
+        return out.stdout.split()
+
+    first, second, fast = run("1"), run("1"), run("0")
+    assert first == second and first[1] == "2" and int(first[2]) >= 1
+    assert fast[1] == "3" and int(fast[2]) <= 0  # the default: parallel METIS, no reproducibility mode
+    monkeypatch.setenv("CARBODY_REPRODUCIBLE", "yes")
+    with pytest.raises(ValueError, match="CARBODY_REPRODUCIBLE = 'yes'"):
+        reproducible_factorisations()
+
+
 def test_the_rooms_of_cases_import_one_way():
     import ast
     from pathlib import Path
