@@ -24,6 +24,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 _MATCH_TOL = 1e-9  # relative to L: a query this close to a station uses the station's value
+_STATIONS_KEPT = 256  # station values a basis keeps (a vehicle has a handful of stations)
 
 
 def merge_stations(positions, points: dict, length: float) -> np.ndarray:
@@ -90,6 +91,9 @@ class ModalBasis:
     points: dict = field(default_factory=dict)
     source: dict = field(default_factory=dict)
     point_values: dict = field(default_factory=dict)
+    # station values already asked for, (name, ξ) → read-only values: a vehicle model is
+    # assembled again for every mount a tuning tries, on the same carbody stations
+    _stations: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def __post_init__(self):
         f = np.atleast_1d(np.asarray(self.f_hz, dtype=float))
@@ -204,10 +208,19 @@ class ModalBasis:
         name at that ξ; otherwise the centre-line shape at ``xi`` (a moved station is never
         given the values of its old place).
         """
+        key = (name, float(xi))
+        known = self._stations.get(key)
+        if known is not None:
+            return known
         p = self.points.get(name)
         if p is not None and abs(p - float(xi)) <= _MATCH_TOL * self.length:
-            return self.point(name)
-        return self.at([xi])[0]
+            values = np.array(self.point(name))
+        else:
+            values = self.at([xi])[0]
+        values.setflags(write=False)
+        if len(self._stations) < _STATIONS_KEPT:
+            self._stations[key] = values
+        return values
 
     def select(self, modes) -> ModalBasis:
         """A basis with only the given modes (indices or labels), in the given order."""

@@ -96,6 +96,27 @@ def test_hermite_interpolation_between_stations_is_exact_for_fe_shapes(fe):
     assert np.allclose(np.abs(coarse.at(xi)), np.abs(direct), rtol=1e-10)
 
 
+def test_station_values_are_kept_read_only_bounded_and_never_carried_to_another_basis(fe):
+    """A basis keeps the station values it was asked for (a tuning assembles the vehicle for
+    every mount it tries): the same values as a fresh evaluation, read-only, a bounded number
+    of them, and a basis made from it (other modes) starts with none."""
+    from carbody.reduction import basis as basis_module
+
+    b = beam_modal_basis(assemble_beam(Beam.uniform(L, EI, MC / L), 16), 3, points=POINTS)
+    first = b.station("mount", 3.3)
+    np.testing.assert_array_equal(first, b.at([3.3])[0])
+    assert b.station("mount", 3.3) is first and not first.flags.writeable
+    with pytest.raises(ValueError):
+        first[0] = 1.0
+    moved = b.station("mount", 4.1)  # a moved station: the centre line there, kept apart
+    np.testing.assert_array_equal(moved, b.at([4.1])[0])
+    two = b.select([1, 0])
+    np.testing.assert_array_equal(two.station("mount", 3.3), first[[1, 0]])
+    for k in range(2 * basis_module._STATIONS_KEPT):
+        b.station("sweep", -10.0 + 1e-3 * k)
+    assert len(b._stations) == basis_module._STATIONS_KEPT
+
+
 def test_save_load_round_trip(tmp_path, fe):
     p = save_modal_basis(fe, tmp_path / "m.npz")
     back = load_modal_basis(p)
