@@ -262,6 +262,28 @@ def test_the_hinf_table_is_kept_between_runs_and_a_damaged_entry_is_computed_aga
     assert len(list((tmp_path / "theory").glob("hinf_table_*.json"))) == 2
 
 
+def test_the_hinf_designs_at_one_mass_ratio_are_the_optimisers_and_kept_between_runs(tmp_path, monkeypatch):
+    """The two numerical H∞ designs at one μ_e equal the optimisers' own results, field by field
+    (method and μ included), and a second run reads them from the cache without optimising."""
+    from carbody.analyses import absorber_tables as T
+    from carbody.coupling.absorber import theory as dva
+
+    monkeypatch.setenv("CARBODY_CACHE_DIR", str(tmp_path))
+    mu = 0.0734
+    first = T.hinf_designs(mu)
+    assert first == {
+        "kelvin_voigt_hinf": dva.kelvin_voigt_hinf(mu),
+        "three_element_hinf": dva.three_element_hinf(mu),
+    }
+    assert np.isinf(first["kelvin_voigt_hinf"].alpha) and first["three_element_hinf"].kind == "three_element"
+    monkeypatch.setattr(T, "_numerical_optima", lambda *a, **k: pytest.fail("optimised again"))
+    assert T.hinf_designs(mu) == first
+    assert (
+        dva.Design.from_dict("x", 0.1, first["three_element_hinf"].to_dict()).alpha
+        == first["three_element_hinf"].alpha
+    )
+
+
 def test_the_position_sweep_moves_a_unit_to_the_stations_of_a_basis_known_only_there(set_a):
     from carbody.analyses.absorber_tables import position_sweep
 

@@ -67,6 +67,25 @@ def hinf_table(mus=HINF_MUS, *, cache=True) -> list[dict]:
     return rows
 
 
+def hinf_designs(mu, *, cache=True) -> dict:
+    """The numerical H∞ designs of both absorbers at one μ_e, ``{"kelvin_voigt_hinf": Design,
+    "three_element_hinf": Design}``: the one-row :func:`hinf_table` of ``mu``, so they are kept
+    in the cache folder as the table is (about 0.7 s of optimisation together).
+
+    Parameters
+    ----------
+    mu : float
+        μ_e [-].
+    cache : bool
+        Keep and reuse them in the cache folder (False: computed here).
+    """
+    row = hinf_table((float(mu),), cache=cache)[0]
+    return {
+        key: dva.Design.from_dict(dva.HINF_METHOD, row["mu_e"], row[key])
+        for key in ("kelvin_voigt_hinf", "three_element_hinf")
+    }
+
+
 def _table_path(mus) -> Path:
     """Where the H∞ table of ``mus`` is kept: named by the μ values and the theory's source."""
     from carbody.build.carbody_models import cache_folder

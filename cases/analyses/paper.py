@@ -108,15 +108,16 @@ def absorber_sweeps(v, eq_name: str, speed: float) -> dict:
     """The absorber results that do not need Table 3: Fig. 5's k_b sweep, Fig. 14's mass sweep,
     Fig. 11's optima over the mass ratio and the single-mode designs at the case's μ_e."""
     mu = D.mass_ratio(v, eq_name).mu_e
+    hinf = absorber.hinf_designs(mu)  # numerical optima, kept in the cache as the H∞ table is
     return {
         "kb": absorber.kb_sweep(v, eq_name, speed, F_HZ),
         "mass": absorber.mass_sweep(v, eq_name, speed, F_HZ),
         "optimum": absorber.optimum_vs_mass_ratio(),
         "designs": {
             "kelvin_voigt_den_hartog": dva.den_hartog(mu),
-            "kelvin_voigt_hinf": dva.kelvin_voigt_hinf(mu),
+            "kelvin_voigt_hinf": hinf["kelvin_voigt_hinf"],
             "three_element_fixed_point": dva.three_element_fixed_point(mu),
-            "three_element_hinf": dva.three_element_hinf(mu),
+            "three_element_hinf": hinf["three_element_hinf"],
         },
     }
 

@@ -47,9 +47,10 @@ def write_json(path, data) -> Path:
 def write_frf_csv(path, frf, names=None) -> Path:
     """f [Hz] and |H| [(m/s²)/m] of the FRF outputs ``names`` (default all) as CSV."""
     names = tuple(names or frf.names)
+    columns = {f"{n}_abs_m_s2_per_m": frf.magnitude(n).tolist() for n in names}  # each |H| once
     rows = [
-        {"f_hz": f"{f:.6g}", **{f"{n}_abs_m_s2_per_m": f"{frf.magnitude(n)[i]:.8g}" for n in names}}
-        for i, f in enumerate(frf.f_hz)
+        {"f_hz": f"{f:.6g}", **{key: f"{values[i]:.8g}" for key, values in columns.items()}}
+        for i, f in enumerate(frf.f_hz.tolist())
     ]
     return write_csv(path, rows)
 

@@ -183,6 +183,28 @@ class Design:
             d["alpha"] = self.alpha
         return d
 
+    @classmethod
+    def from_dict(cls, method: str, mu: float, values: dict) -> Design:
+        """The design whose :meth:`to_dict` gave ``values``, found by ``method`` for ``mu``.
+
+        Parameters
+        ----------
+        method : str
+            How it was obtained (:attr:`method`).
+        mu : float
+            μ_e it was designed for.
+        values : dict
+            ``gamma``, ``zeta``, ``peak`` and, for a three-element design, ``alpha``.
+        """
+        return cls(
+            method,
+            float(mu),
+            float(values["gamma"]),
+            float(values["zeta"]),
+            float(values.get("alpha", np.inf)),
+            float(values["peak"]),
+        )
+
     def mount_values(self, absorber_mass, omega_r, n_mounts=1) -> dict:
         """Physical values (eq. 64): k = m γ² ω_r², k_b = α k, c = 2 ζ m γ ω_r, per mount.
 
@@ -272,6 +294,10 @@ def three_element_fixed_point(mu) -> Design:
     return Design("fixed_point", float(mu), float(g), z, float(a), peak(mu, g, z, a))
 
 
+#: The method of the numerical H∞ designs (:func:`kelvin_voigt_hinf`, :func:`three_element_hinf`).
+HINF_METHOD = "hinf_numerical"
+
+
 def _hinf(mu, start: Design, kelvin_voigt: bool, starts=3) -> Design:
     """Numerical minimax of the peak from several starts (epigraph form, then a simplex polish)."""
 
@@ -312,9 +338,9 @@ def _hinf(mu, start: Design, kelvin_voigt: bool, starts=3) -> Design:
         if best is None or val < best[0]:
             best = (val, res2.x)
     g, z, a = unpack(best[1])
-    design = Design("hinf_numerical", float(mu), float(g), float(z), float(a), peak(mu, g, z, a))
+    design = Design(HINF_METHOD, float(mu), float(g), float(z), float(a), peak(mu, g, z, a))
     if design.peak > start.peak * (1 + 1e-9):  # never worse than the design it started from
-        return Design("hinf_numerical", start.mu, start.gamma, start.zeta, start.alpha, start.peak)
+        return Design(HINF_METHOD, start.mu, start.gamma, start.zeta, start.alpha, start.peak)
     return design
 
 
