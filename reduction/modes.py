@@ -7,8 +7,9 @@ of :mod:`carbody.reduction.basis`.
 
 from __future__ import annotations
 
+import os
 import time
-from contextlib import closing
+from contextlib import closing, nullcontext
 from dataclasses import dataclass, field
 from itertools import pairwise
 
@@ -191,8 +192,10 @@ class RowSplitProduct(spla.LinearOperator):
     >>> import numpy as np, scipy.sparse as sp
     >>> A = sp.random(50, 50, density=0.2, random_state=1, format="csr")
     >>> x = np.arange(50.0)
-    >>> bool(np.array_equal(RowSplitProduct(A, 2) @ x, A @ x))
+    >>> P = RowSplitProduct(A, 2)
+    >>> bool(np.array_equal(P @ x, A @ x))
     True
+    >>> P.close()
     """
 
     def __init__(self, A, parts: int):
@@ -220,9 +223,6 @@ def _mass_product(M):
     """A context giving M as the Lanczos iteration multiplies by it: split over the cores (at
     most 4) for a large model (:class:`RowSplitProduct`, its threads ended on leaving), as it
     is for a small one."""
-    import os
-    from contextlib import nullcontext
-
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
     if M.shape[0] < SPLIT_PRODUCT_ROWS or cores < 2:
         return nullcontext(M)

@@ -213,14 +213,17 @@ def _point_pypardiso_at_mkl():
     ``lib`` tree (about 0.3 s each; importing pypardiso took 0.69 s and a second solver 0.27 s
     more, against 0.34 s for the import with the library named)."""
     import glob
-    import os
     import sys
 
     if "PYPARDISO_MKL_RT" in os.environ:
         return
-    found = sorted(glob.glob(os.path.join(sys.prefix, "lib", "libmkl_rt.so*")), key=len)
-    if found:
-        os.environ["PYPARDISO_MKL_RT"] = found[0]
+    for path in sorted(glob.glob(os.path.join(sys.prefix, "lib", "libmkl_rt.so*")), key=len):
+        try:
+            ctypes.CDLL(path)  # loads (once per process): a library that does not is not named
+        except OSError:
+            continue
+        os.environ["PYPARDISO_MKL_RT"] = path
+        return
 
 
 def _pardiso_probe():
