@@ -3,7 +3,8 @@ the whole command (a fresh process: imports, assembly, the solve, the two coarse
 discretisation estimate, the NPZ, UFF and VTU files and the mode picture) against its solve
 measured inside the same run.
 
-Target: the command within 1.3x of its solve.
+Target: the command within 1.3x of its solve. Beside it, the ratio to the shell's assembly
+and solve together (the coarser shells of the estimate, the files and the start left over).
 """
 
 from __future__ import annotations
@@ -61,6 +62,8 @@ def run() -> dict:
         "estimate_s": estimate_s,
         "files_s": files_s,
         "ratio_to_solve": wall / solve_s,
+        # the shell's assembly and solve, the estimate's coarser shells left out
+        "ratio_to_assembly_and_solve": wall / (modes_s - estimate_s),
         "target": f"the command within {TARGET}x of its solve",
         "met": bool(wall <= TARGET * solve_s),
     }
@@ -70,6 +73,7 @@ def report(r: dict) -> str:
     return (
         f"carbody modes, half shell {r['dofs']:,} DOFs (mesh {r['mesh_size_m']} m): command {r['command_s']:.1f} s, its solve "
         f"{r['solve_s']:.1f} s, {r['estimate_s']:.1f} s more for the error estimate's coarser solves, files {r['files_s']:.1f} s; "
-        f"{r['ratio_to_solve']:.2f}x its solve; target {r['target']}, "
+        f"{r['ratio_to_solve']:.2f}x its solve ({r['ratio_to_assembly_and_solve']:.2f}x its assembly and solve); "
+        f"target {r['target']}, "
         f"met: {r['met']}" + ("" if r["met"] else "  <-- MISSED")
     )
