@@ -278,6 +278,12 @@ def test_the_hinf_designs_at_one_mass_ratio_are_the_optimisers_and_kept_between_
     assert np.isinf(first["kelvin_voigt_hinf"].alpha) and first["three_element_hinf"].kind == "three_element"
     monkeypatch.setattr(T, "_numerical_optima", lambda *a, **k: pytest.fail("optimised again"))
     assert T.hinf_designs(mu) == first
+    monkeypatch.undo()
+    monkeypatch.setenv("CARBODY_CACHE_DIR", str(tmp_path))
+    (entry,) = [p for p in (tmp_path / "theory").glob("hinf_table_*.json")]
+    entry.write_text(entry.read_text().replace('"three_element_hinf"', '"three_element_other"'))
+    with pytest.warns(UserWarning, match="not whole"):  # valid JSON, a design missing: computed again
+        assert T.hinf_designs(mu) == first
     assert (
         dva.Design.from_dict("x", 0.1, first["three_element_hinf"].to_dict()).alpha
         == first["three_element_hinf"].alpha

@@ -26,6 +26,16 @@ HINF_MUS = (0.01, 0.02, 0.05, 0.1, 0.2, 0.3)
 TUNING_BAND = np.array([0.7, 1.6])
 
 
+#: The designs of an H∞ table row, beside its ``mu_e``.
+_ROW_DESIGNS = (
+    "kelvin_voigt_den_hartog",
+    "kelvin_voigt_hinf",
+    "kelvin_voigt_exact_nishihara_asami",
+    "three_element_fixed_point",
+    "three_element_hinf",
+)
+
+
 def hinf_table(mus=HINF_MUS, *, cache=True) -> list[dict]:
     """Den Hartog, KV H∞, three-element fixed-point and three-element H∞ designs per μ_e.
 
@@ -40,9 +50,15 @@ def hinf_table(mus=HINF_MUS, *, cache=True) -> list[dict]:
     if path is not None and path.is_file():
         try:
             rows = json.loads(path.read_text())
-            if [r["mu_e"] for r in rows] == list(mus):
-                return rows
-            raise ValueError("its μ values are not the table's")
+            if [r["mu_e"] for r in rows] != list(mus):
+                raise ValueError("its μ values are not the table's")
+            for r in rows:  # every design whole, so that a row read from it is a design
+                if set(r) != set(_ROW_DESIGNS) | {"mu_e"} or any(
+                    not all(isinstance(r[d].get(k), float) for k in ("gamma", "zeta", "peak"))
+                    for d in _ROW_DESIGNS
+                ):
+                    raise ValueError(f"the row of μ_e = {r['mu_e']} is not whole")
+            return rows
         except (ValueError, KeyError, TypeError, OSError) as exc:
             warnings.warn(
                 f"H∞ table cache entry {path} is unreadable ({exc}); it is computed again", stacklevel=2
