@@ -330,3 +330,40 @@ def test_the_paper_builds_its_designs_in_real_rubber(paper_out):
     assert all(
         0 < r["ride_rms_carbody_centre_m_s2"] < 5 and r["ride_rms_equipment_m_s2"] > 0 for r in rows.values()
     )
+
+
+def test_the_command_line_is_built_without_the_analyses():
+    """`carbody --help` and a mistyped option answer without importing numpy, SciPy,
+    matplotlib, pydantic or the FE side: every option's choices are read when they are used."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys; from carbody.cli import build_parser; build_parser(); "
+        "print(sorted(m for m in ('numpy', 'scipy', 'matplotlib', 'pydantic', 'skfem') if m in sys.modules))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"
+
+
+def test_every_lazy_choice_is_the_defining_modules_names():
+    """The choices of every option are those of the module that defines them, in their order."""
+    from carbody.analyses.rubber_design import RUBBER_SCHEMES
+    from carbody.build.carbody_models import MODELS
+    from carbody.cli import build_parser
+    from carbody.coupling.absorber.band import OBJECTIVES
+    from carbody.coupling.absorber.tuning import KINDS
+    from carbody.inputs.schema import TRACKS
+
+    parser = build_parser()
+    sub = next(a for a in parser._actions if a.dest == "command").choices
+    choices = {
+        (name, a.dest): tuple(a.choices)
+        for name, p in sub.items()
+        for a in p._actions
+        if a.choices is not None
+    }
+    assert choices[("ride", "track")] == choices[("design", "track")] == TRACKS
+    assert choices[("modes", "model")] == choices[("paper", "carbody_model")] == MODELS
+    assert choices[("design", "objective")] == tuple(OBJECTIVES)
+    assert choices[("design", "write_scheme")] == (*KINDS, *RUBBER_SCHEMES)

@@ -5,7 +5,6 @@ from __future__ import annotations
 import sys
 
 from carbody.commands.common import add_command, add_quiet
-from carbody.reports.output import OutputFolder
 
 
 def add_parser(subparsers) -> None:
@@ -53,6 +52,7 @@ def _lines(cal, result) -> list[str]:
 def run(args) -> int:
     """Fit and write the outputs into ``args.out``; the exit code (1: the targets were not met)."""
     from carbody.analyses.calibration import Calibration, verdict, write_outputs
+    from carbody.reports.output import OutputFolder
 
     cal = Calibration(args.file)
     result = cal.fit(progress=not args.quiet)

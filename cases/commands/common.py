@@ -4,6 +4,8 @@ notes on a file's unread tables and on a modal file's kept and dropped modes."""
 from __future__ import annotations
 
 import argparse
+from collections.abc import Sequence
+from importlib import import_module
 
 OUT_POLICY = (
     "Outputs go to a temporary folder and move into --out DIR when the run succeeds (an "
@@ -21,6 +23,58 @@ class Formatter(argparse.ArgumentDefaultsHelpFormatter):
         if "default" in text or action.default in (None, False, argparse.SUPPRESS):
             return text
         return super()._get_help_string(action)
+
+
+class LazyChoices(Sequence):
+    """The names a choice option accepts, read from the modules that define them on first use.
+
+    The command line is built before every command runs, so that ``carbody --help`` and a
+    mistyped option would otherwise import the analyses (numpy, SciPy, the FE side): 1.7–1.9 s
+    against about 0.1 s. argparse reads the names only to check a value that was given and to
+    write a command's help; give the option a ``metavar`` (argparse reads the choices to make
+    one otherwise).
+
+    Parameters
+    ----------
+    *sources : str
+        ``"module:attribute"`` of each sequence of names, in order; their names are joined.
+
+    Examples
+    --------
+    >>> c = LazyChoices("carbody.build.carbody_models:MODELS")
+    >>> "shell" in c, "beam" in c
+    (True, False)
+    """
+
+    def __init__(self, *sources: str):
+        self._sources = sources
+        self._names = None
+
+    def _resolved(self) -> tuple:
+        if self._names is None:
+            names = []
+            for source in self._sources:
+                module, attribute = source.split(":")
+                names.extend(getattr(import_module(module), attribute))
+            self._names = tuple(names)
+        return self._names
+
+    def __getitem__(self, i):
+        return self._resolved()[i]
+
+    def __len__(self) -> int:
+        return len(self._resolved())
+
+    def __contains__(self, value) -> bool:
+        return value in self._resolved()
+
+    def __iter__(self):
+        return iter(self._resolved())
+
+
+#: Where the choices of several commands are defined.
+MODELS = "carbody.build.carbody_models:MODELS"
+TRACKS = "carbody.inputs.schema:TRACKS"
 
 
 def add_command(subparsers, name: str, help_text: str, run, out: str | None = None):
@@ -57,15 +111,14 @@ def add_quiet(parser) -> None:
 
 def add_carbody_options(parser) -> None:
     """``--carbody-model`` and ``--modes``: the carbody's modes instead of the vehicle file's."""
-    from carbody.build.carbody_models import MODELS
-
     g = parser.add_mutually_exclusive_group()
     g.add_argument(
         "--carbody-model",
         default=None,
-        choices=MODELS,
-        help="carbody model instead of the vehicle file's [carbody.modes] source (FE modes come from "
-        "the modal cache, CARBODY_CACHE_DIR or the user cache folder)",
+        choices=LazyChoices(MODELS),
+        metavar="MODEL",
+        help="carbody model instead of the vehicle file's [carbody.modes] source: one of "
+        "%(choices)s (FE modes come from the modal cache, CARBODY_CACHE_DIR or the user cache folder)",
     )
     g.add_argument(
         "--modes", default=None, metavar="FILE", help="carbody modes from a modal-data file (NPZ or UFF)"

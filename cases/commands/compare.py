@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from carbody.commands.common import add_command, add_quiet, file_note
-from carbody.reports.output import OutputFolder
 
 
 def add_parser(subparsers) -> None:
@@ -38,6 +37,7 @@ def _print_models(result) -> None:
 def run(args) -> int:
     """Compare the three models into ``args.out``; the exit code."""
     from carbody.analyses.compare import compare
+    from carbody.reports.output import OutputFolder
 
     file_note(args.vehicle, "compare")
     with OutputFolder(args.out) as tmp:

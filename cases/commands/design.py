@@ -5,8 +5,7 @@ from __future__ import annotations
 
 import sys
 
-from carbody.commands.common import OUT_POLICY, add_carbody_options, add_command, load
-from carbody.reports.output import OutputFolder
+from carbody.commands.common import OUT_POLICY, TRACKS, LazyChoices, add_carbody_options, add_command, load
 
 #: Options only the band design reads, and those only the one-unit methods read.
 BAND_ONLY = (
@@ -52,9 +51,6 @@ def add_parser(subparsers) -> None:
 
 def _add_single_options(p):
     """The options of the one-unit methods; returns their group."""
-    from carbody.analyses.rubber_design import RUBBER_SCHEMES
-    from carbody.coupling.absorber.tuning import KINDS
-
     single = p.add_argument_group("one unit (closed-form, hinf, vehicle)")
     single.add_argument("--equipment", default=None, help="equipment name (default: the first)")
     single.add_argument(
@@ -64,24 +60,34 @@ def _add_single_options(p):
     single.add_argument(
         "--write-scheme",
         default=None,
-        choices=(*KINDS, *RUBBER_SCHEMES),
-        help="which design --write-vehicle writes (default three_element)",
+        choices=LazyChoices(
+            "carbody.coupling.absorber.tuning:KINDS", "carbody.analyses.rubber_design:RUBBER_SCHEMES"
+        ),
+        metavar="SCHEME",
+        help="which design --write-vehicle writes: one of %(choices)s (default three_element)",
     )
     return single
 
 
 def _add_band_options(p):
     """The options of the band design; returns their group."""
-    from carbody.coupling.absorber.band import OBJECTIVES
-    from carbody.inputs.schema import TRACKS
-
     band = p.add_argument_group("every unit over a speed band (band)")
     band.add_argument(
         "--speeds", default=None, help="km/h: start:stop:step or a comma list (default 200:350:25)"
     )
-    band.add_argument("--track", default=None, choices=TRACKS, help="track spectrum (default german-low)")
     band.add_argument(
-        "--objective", default=None, choices=tuple(OBJECTIVES), help="ride objective (default sperling)"
+        "--track",
+        default=None,
+        choices=LazyChoices(TRACKS),
+        metavar="NAME",
+        help="track spectrum: one of %(choices)s (default german-low)",
+    )
+    band.add_argument(
+        "--objective",
+        default=None,
+        choices=LazyChoices("carbody.coupling.absorber.band:OBJECTIVES"),
+        metavar="NAME",
+        help="ride objective: one of %(choices)s (default sperling)",
     )
     band.add_argument(
         "--seed", type=int, default=None, help="seed of the global search and the time check (default 1)"
@@ -140,6 +146,7 @@ def run(args) -> int:
 def _run_single(args) -> int:
     from carbody.analyses.mount_design import design_mounts
     from carbody.build.vehicle_file import write_vehicle_file
+    from carbody.reports.output import OutputFolder
 
     scheme = args.write_scheme or "three_element"
     case = load(args, args.vehicle)
@@ -170,6 +177,7 @@ def _run_band(args) -> int:
     from carbody.analyses.band_design import BandSettings, console_lines, run_band, write_outputs
     from carbody.analyses.ride import parse_speeds
     from carbody.build.vehicle_file import write_vehicle_file
+    from carbody.reports.output import OutputFolder
 
     case = load(args, args.vehicle)
     given = {k: getattr(args, k) for k in BAND_ONLY if getattr(args, k) not in (None, False)}

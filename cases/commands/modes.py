@@ -5,21 +5,24 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from carbody.commands.common import add_command, add_quiet, note_unused
-from carbody.reports.output import OutputFolder
+from carbody.commands.common import MODELS, LazyChoices, add_command, add_quiet, note_unused
 
 
 def add_parser(subparsers) -> None:
     """The ``modes`` sub-command and its options."""
-    from carbody.build.carbody_models import MODELS
-
     p = add_command(subparsers, "modes", "carbody modes: table, NPZ, VTU and UFF files", run, "out/modes")
     p.add_argument("vehicle", help="vehicle file or case name")
     p.epilog = (
         "Every setting not given is the vehicle file's [carbody.modes] (source, n_modes or "
         "max_frequency_hz, n_elements, mesh_size_m, symmetry). " + p.epilog
     )
-    p.add_argument("--model", default=None, choices=MODELS, help="carbody model (default: the file's source)")
+    p.add_argument(
+        "--model",
+        default=None,
+        choices=LazyChoices(MODELS),
+        metavar="MODEL",
+        help="carbody model: one of %(choices)s (default: the file's source)",
+    )
     p.add_argument("--n-modes", type=int, default=None, help="vertical modes to keep (default: the file's)")
     p.add_argument(
         "--elements", type=int, default=None, help="beam elements, eb and timoshenko (default: the file's)"
@@ -77,6 +80,7 @@ def run(args) -> int:
     from carbody.build.carbody_models import carbody_modes
     from carbody.build.vehicle_file import read_vehicle_file
     from carbody.reports.mode_files import write_mode_files
+    from carbody.reports.output import OutputFolder
 
     path, spec = read_vehicle_file(args.vehicle)  # the modes are computed once, below
     name = spec.case.name or path.stem

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from carbody.commands.common import OUT_POLICY, Formatter
-from carbody.reports.output import OutputFolder
 
 
 def add_parser(subparsers) -> None:
@@ -38,6 +37,7 @@ def add_parser(subparsers) -> None:
 def run(args) -> int:
     """Fit and write ``mount_fit.json``, ``mount.toml``, ``mount_fit.png``; the exit code."""
     from carbody.analyses.mount_fit import fit_mount_file
+    from carbody.reports.output import OutputFolder
 
     result = fit_mount_file(args.data, args.n_mounts, args.amplitude)
     with OutputFolder(args.out) as out:

@@ -5,7 +5,6 @@ from __future__ import annotations
 import time
 
 from carbody.commands.common import add_carbody_options, add_command, add_quiet, file_note, print_file_report
-from carbody.reports.output import OutputFolder
 
 
 def add_parser(subparsers) -> None:
@@ -19,6 +18,7 @@ def add_parser(subparsers) -> None:
 def run(args) -> int:
     """Reproduce the paper into ``args.out``; the exit code."""
     from carbody.analyses.paper import reproduce
+    from carbody.reports.output import OutputFolder
 
     file_note(args.case, "paper")
     t0 = time.perf_counter()

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from carbody.commands.common import add_command, file_note
-from carbody.reports.output import OutputFolder
 
 
 def add_parser(subparsers) -> None:
@@ -28,6 +27,7 @@ def add_parser(subparsers) -> None:
 def run(args) -> int:
     """Run the refinement into ``args.out``; the exit code."""
     from carbody.analyses.refine import refine
+    from carbody.reports.output import OutputFolder
 
     file_note(args.vehicle, "refine")
     with OutputFolder(args.out) as tmp:

@@ -2,22 +2,23 @@
 
 from __future__ import annotations
 
-import numpy as np
-
-from carbody.commands.common import add_carbody_options, add_command, add_quiet, load
-from carbody.reports.output import OutputFolder
+from carbody.commands.common import TRACKS, LazyChoices, add_carbody_options, add_command, add_quiet, load
 
 
 def add_parser(subparsers) -> None:
     """The ``ride`` sub-command and its options."""
-    from carbody.inputs.schema import TRACKS
-
     p = add_command(
         subparsers, "ride", "RMS and Sperling over a speed range for each mount scheme", run, "out/ride"
     )
     p.add_argument("vehicle", help="vehicle file or case name")
     p.add_argument("--speeds", default="160:360:20", help="km/h: start:stop:step or a comma list")
-    p.add_argument("--track", default="fra5", choices=TRACKS, help="track spectrum")
+    p.add_argument(
+        "--track",
+        default="fra5",
+        choices=LazyChoices(TRACKS),
+        metavar="NAME",
+        help="track spectrum: one of %(choices)s",
+    )
     p.add_argument("--duration", type=float, default=60.0, help="record length [s]")
     p.add_argument("--seed", type=int, default=1, help="random seed of the track profile")
     p.add_argument(
@@ -46,8 +47,11 @@ def _table(sweep) -> list[str]:
 
 def run(args) -> int:
     """Run the ride sweep into ``args.out``; the exit code."""
+    import numpy as np
+
     from carbody.analyses import ride
     from carbody.build.vehicle_file import describe_carbody_model
+    from carbody.reports.output import OutputFolder
 
     case = load(args, args.vehicle)
     sweep = ride.run(
