@@ -46,9 +46,16 @@ def merge_stations(positions, points: dict, length: float) -> np.ndarray:
     return xi[np.concatenate([[True], np.diff(xi) > _MATCH_TOL * length])]
 
 
+def _frozen(a: np.ndarray) -> np.ndarray:
+    """A read-only copy of ``a``."""
+    a = np.array(a, dtype=float)
+    a.setflags(write=False)
+    return a
+
+
 @dataclass(frozen=True)
 class ModalBasis:
-    """Carbody modes sampled along the carbody.
+    """Carbody modes sampled along the carbody. Its arrays are its own read-only copies.
 
     Parameters
     ----------
@@ -127,12 +134,14 @@ class ModalBasis:
         for name, p in self.points.items():
             if np.min(np.abs(xi - p)) > _MATCH_TOL * self.length:
                 raise ValueError(f"named point {name!r} at ξ = {p} m is not a station")
-        object.__setattr__(self, "f_hz", f)
-        object.__setattr__(self, "xi", xi)
-        object.__setattr__(self, "shapes", shapes)
-        object.__setattr__(self, "slopes", slopes)
-        object.__setattr__(self, "modal_mass", mm)
-        object.__setattr__(self, "damping_ratio", zeta)
+        # the basis owns read-only copies: its station values are kept, and a change in place
+        # (here or in the caller's arrays) would leave them stale
+        object.__setattr__(self, "f_hz", _frozen(f))
+        object.__setattr__(self, "xi", _frozen(xi))
+        object.__setattr__(self, "shapes", _frozen(shapes))
+        object.__setattr__(self, "slopes", None if slopes is None else _frozen(slopes))
+        object.__setattr__(self, "modal_mass", _frozen(mm))
+        object.__setattr__(self, "damping_ratio", _frozen(zeta))
         object.__setattr__(self, "labels", tuple(str(s) for s in self.labels))
         object.__setattr__(self, "points", {str(k): float(v) for k, v in self.points.items()})
         values = {}
@@ -142,7 +151,7 @@ class ModalBasis:
             v = np.asarray(v, dtype=float).reshape(-1)
             if v.size != n or not np.all(np.isfinite(v)):
                 raise ValueError(f"point_values[{name!r}] must hold {n} finite values")
-            values[str(name)] = v
+            values[str(name)] = _frozen(v)
         object.__setattr__(self, "point_values", values)
 
     @property

@@ -117,6 +117,37 @@ def test_station_values_are_kept_read_only_bounded_and_never_carried_to_another_
     assert len(b._stations) == basis_module._STATIONS_KEPT
 
 
+def test_a_basis_owns_read_only_copies_of_its_arrays():
+    """Neither the basis nor the caller's arrays it was made from can change it afterwards, so
+    the station values it keeps never go stale."""
+    f, xi = np.array([5.0, 10.0]), np.array([-12.5, 0.0, 12.5])
+    shapes = np.array([[1.0, -1.0], [-0.5, 0.0], [1.0, 1.0]])
+    pv = np.array([0.2, 0.3])
+    b = ModalBasis(
+        f,
+        xi,
+        shapes,
+        np.array([1.0, 2.0]),
+        np.array([0.01, 0.02]),
+        ("A", "B"),
+        25.0,
+        slopes=np.zeros_like(shapes),
+        points={"c": 0.0},
+        point_values={"c": pv},
+    )
+    kept = b.station("c", 0.0).copy()
+    arrays = (b.f_hz, b.xi, b.shapes, b.slopes, b.modal_mass, b.damping_ratio, b.point_values["c"])
+    for a in arrays:
+        assert not a.flags.writeable
+        with pytest.raises(ValueError):
+            a[0] = 7.0
+    f[:], shapes[:], pv[:] = 99.0, 99.0, 99.0  # the caller's arrays are not the basis's
+    np.testing.assert_array_equal(b.f_hz, [5.0, 10.0])
+    np.testing.assert_array_equal(b.shapes[:, 0], [1.0, -0.5, 1.0])
+    np.testing.assert_array_equal(b.station("c", 0.0), kept)
+    np.testing.assert_array_equal(b.scaled_to_modal_mass(4.0).shapes[:, 0], [2.0, -1.0, 2.0])
+
+
 def test_save_load_round_trip(tmp_path, fe):
     p = save_modal_basis(fe, tmp_path / "m.npz")
     back = load_modal_basis(p)
