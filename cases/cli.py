@@ -61,6 +61,10 @@ def main(argv=None) -> int:
         print(f"carbody {args.command}: warning: {message}", file=sys.stderr)
 
     warnings.showwarning = show
+    from carbody.environment import unknown_variables
+
+    for note in unknown_variables():
+        warnings.warn(note, stacklevel=1)
     import signal
 
     def stop(signum, frame):  # a termination runs the same clean-up as Ctrl-C

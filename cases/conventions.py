@@ -22,10 +22,21 @@ FORMAT_VERSION = 1
 
 def worker_processes() -> int:
     """Processes a command may fork for work that splits (the H∞ table, a report's figures): 2
-    on a Linux machine with at least two cores, 1 elsewhere or with ``CARBODY_PARALLEL=0``."""
+    on a Linux machine with at least two cores, 1 elsewhere or with ``CARBODY_PARALLEL=0``.
+
+    Raises
+    ------
+    ValueError
+        ``CARBODY_PARALLEL`` is set to anything but 0 or 1.
+    """
     import os
     import sys
 
-    if os.environ.get("CARBODY_PARALLEL", "1") == "0" or sys.platform != "linux":
+    text = os.environ.get("CARBODY_PARALLEL", "1")
+    if text not in ("0", "1"):
+        raise ValueError(
+            f"CARBODY_PARALLEL = {text!r}: give 1 (worker processes, the default) or 0 (one process)"
+        )
+    if text == "0" or sys.platform != "linux":
         return 1
     return min(2, os.cpu_count() or 1)

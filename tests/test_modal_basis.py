@@ -314,7 +314,7 @@ def test_the_rooms_of_cases_import_one_way():
             for node in ast.walk(ast.parse(path.read_text())):
                 if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("carbody."):
                     other = node.module.split(".")[1]
-                    assert other in may | {room, "conventions", *PHYSICS}, (
+                    assert other in may | {room, "conventions", "environment", *PHYSICS}, (
                         f"{path.name} imports {node.module}"
                     )
                     if room == "commands" and other == "commands":  # no command imports another

@@ -7,6 +7,7 @@ file does not give is marked ``default``.
 
 from __future__ import annotations
 
+import os
 import re
 from pathlib import Path
 
@@ -127,6 +128,26 @@ def carbody_checks(spec, path) -> list[str]:
     return lines + ["not checked here: " + item for item in NOT_CHECKED]
 
 
+def environment_settings() -> list[str]:
+    """One line per variable with the value the code that uses it reads (a default where it is
+    not set). A value that code would refuse raises its ValueError here."""
+    from carbody.build.carbody_models import cache_folder
+    from carbody.conventions import worker_processes
+    from carbody.environment import VARIABLES
+    from carbody.reduction.budget import memory_budget_bytes
+    from carbody.reduction.solvers import reproducible_factorisations
+
+    values = {
+        "CARBODY_CACHE_DIR": str(cache_folder()),
+        "CARBODY_MEMORY_GB": f"{memory_budget_bytes() / 2**30:g} GiB",
+        "CARBODY_PARALLEL": "one process"
+        if worker_processes() == 1
+        else f"{worker_processes()} processes where work splits",
+        "CARBODY_REPRODUCIBLE": "on" if reproducible_factorisations() else "off",
+    }
+    return [f"{name} = {values[name]}" + ("" if name in os.environ else " (default)") for name in VARIABLES]
+
+
 def check(path) -> tuple[str, list[str]]:
     """(kind, lines) of a valid file: 'vehicle', 'study' or 'calibration', and one line per resolved value.
 
@@ -179,4 +200,4 @@ def check(path) -> tuple[str, list[str]]:
         tag = tags.get(key, "" if key in given else "default")
         shown = f"{value!r}" + (f" {unit}" if unit and unit != "-" else "")
         lines.append(f"{key:<48} {shown:<28} {tag}")
-    return kind, lines + extra
+    return kind, lines + extra + ["environment: " + line for line in environment_settings()]
