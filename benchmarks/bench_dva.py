@@ -2,7 +2,7 @@
 
 Targets: H∞ table (6 mass ratios × 2 mount types) under 10 s; vehicle tuning under 30 s.
 Alternatives measured in the same run: a peak by a dense λ grid of equal accuracy instead of
-grid + zoom; the vehicle objective through batched direct solves instead of the modal form.
+grid + zoom, and by the same grid on the complex response's modulus instead of the real form; the vehicle objective through batched direct solves instead of the modal form.
 """
 
 from __future__ import annotations
@@ -36,6 +36,13 @@ def run() -> dict:
     t_zoom = best_time(lambda: dva.peak(0.2, d.gamma, d.zeta, d.alpha), repeat=20)
     t_dense = best_time(lambda: _dense_peak(0.2, d.gamma, d.zeta, d.alpha), repeat=5)
     err = abs(_dense_peak(0.2, d.gamma, d.zeta, d.alpha) - dva.peak(0.2, d.gamma, d.zeta, d.alpha))
+    # the same grid and zoom on the modulus of the complex response (the obvious way)
+    real_form = dva.magnitude
+    dva.magnitude = lambda *args: np.abs(dva.amplification(*args))
+    try:
+        t_complex = best_time(lambda: dva.peak(0.2, d.gamma, d.zeta, d.alpha), repeat=20)
+    finally:
+        dva.magnitude = real_form
 
     v = load_vehicle("paper_set_a").vehicle
     f_r = D.mass_ratio(v, "equipment").omega_r / (2 * np.pi)
@@ -74,6 +81,8 @@ def run() -> dict:
             "dense_grid_s": t_dense,
             "ratio_dense_over_zoom": t_dense / t_zoom,
             "abs_diff": err,
+            "complex_modulus_s": t_complex,
+            "ratio_complex_over_real": t_complex / t_zoom,
         },
         "vehicle_tuning": {
             **tunings,
@@ -91,7 +100,8 @@ def report(r: dict) -> str:
     lines = [
         f"H∞ table ({h['designs']} designs): {h['seconds']:.2f} s (target < 10 s, met: {h['met']})",
         f"single-mode peak: grid+zoom {1e6 * p['zoom_s']:.0f} µs vs dense 200k grid {1e3 * p['dense_grid_s']:.1f} ms "
-        f"({p['ratio_dense_over_zoom']:.0f}x), |difference| {p['abs_diff']:.1e}",
+        f"({p['ratio_dense_over_zoom']:.0f}x), |difference| {p['abs_diff']:.1e}; with the complex "
+        f"modulus {1e6 * p['complex_modulus_s']:.0f} µs ({p['ratio_complex_over_real']:.2f}x)",
     ]
     for kind in D.KINDS:
         k = t[kind]

@@ -22,6 +22,39 @@ def test_single_mode_response_matches_the_closed_form_modulus():
     E = (1 - lam**2) * ((1 + a) * g**2 - lam**2) - mu * (1 + a) * g**2 * lam**2
     ref = np.sqrt((A**2 + 4 * z**2 * lam**2 * B**2) / (C**2 + 4 * z**2 * lam**2 * E**2))
     assert np.allclose(np.abs(dva.amplification(lam, mu, g, z, a)), ref, rtol=1e-12)
+    assert np.allclose(dva.magnitude(lam, mu, g, z, a), ref, rtol=1e-12)
+
+
+def test_magnitude_is_the_modulus_of_the_complex_response_for_every_absorber():
+    """|X/X_st| in real arithmetic against the module docstring's complex form, Kelvin–Voigt
+    (α = ∞) and three-element side by side in one array, at every damping from none to locked."""
+    lam = np.linspace(0.05, 3.0, 301)[:, None]
+    mu, g = 0.08, 0.9
+    alpha = np.array([0.3, 1.0, 4.0, np.inf])
+    for z in (0.0, 0.02, 0.2, 3.0):
+        s = 2j * z * lam / g
+        with np.errstate(invalid="ignore"):  # α = ∞ takes the first branch
+            kappa = np.where(np.isinf(alpha), 1 + s, 1 + alpha * s / (alpha + s))
+        ref = (g**2 * kappa - lam**2) / ((1 - lam**2) * (g**2 * kappa - lam**2) - mu * g**2 * kappa * lam**2)
+        assert np.allclose(dva.magnitude(lam, mu, g, z, alpha), np.abs(ref), rtol=1e-12, atol=0)
+        assert np.allclose(dva.amplification(lam, mu, g, z, alpha), ref, rtol=1e-12, atol=0)
+
+
+def test_a_parabola_per_row_is_the_parabola_of_each_row():
+    """Each row's vertex is exact for a parabola on a uniform grid, and the one the 1-D call gives."""
+    from carbody.coupling.model.frf import parabola_vertex
+
+    rng = np.random.default_rng(3)
+    k = np.array([1, 4, 7, 2, 5])
+    x = rng.uniform(-1, 1, (5, 1)) + 0.1 * np.arange(9)
+    v = x[np.arange(5), k] + rng.uniform(-0.04, 0.04, 5)  # each vertex within half a step of x[k]
+    h, a = rng.uniform(1, 2, 5), rng.uniform(0.5, 3, 5)
+    y = h[:, None] - a[:, None] * (x - v[:, None]) ** 2
+    vx, vy = parabola_vertex(x, y, k)
+    np.testing.assert_allclose(vx, v, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(vy, h, rtol=1e-12)
+    for r in range(5):
+        assert (vx[r], vy[r]) == parabola_vertex(x[r], y[r], int(k[r]))
 
 
 @pytest.mark.parametrize("mu", [0.02, 0.1, 0.25])

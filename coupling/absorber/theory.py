@@ -51,6 +51,25 @@ def _mu(mu):
 # --- the single-mode response -----------------------------------------------------------------
 
 
+def _parts(lam, mu, gamma, zeta, alpha):
+    """Real and imaginary parts of the numerator and the denominator of X/X_st, in real
+    arithmetic (a third of the complex form's time on the 1401-point grid of the peaks).
+
+    With s = i w, w = 2ζλ/γ: κ = 1 + α s/(α + s) = 1 + w²/(α + w²/α) + i w/(1 + (w/α)²),
+    written so that α = ∞ gives the Kelvin–Voigt κ = 1 + i w without a special case.
+    """
+    lam = np.asarray(lam, dtype=float)
+    gamma, alpha = np.asarray(gamma, dtype=float), np.asarray(alpha, dtype=float)
+    w = 2.0 * np.asarray(zeta, dtype=float) * lam / gamma
+    with np.errstate(invalid="ignore", divide="ignore"):
+        kr = 1.0 + w * w / (alpha + w * w / alpha)
+        ki = w / (1.0 + (w / alpha) ** 2)
+    g2, l2 = gamma * gamma, lam * lam
+    nr, ni = g2 * kr - l2, g2 * ki
+    one, mul2 = 1.0 - l2, np.asarray(mu, dtype=float) * l2 * g2
+    return nr, ni, one * nr - mul2 * kr, one * ni - mul2 * ki
+
+
 def amplification(lam, mu, gamma, zeta, alpha=np.inf):
     """Complex X/X_st of the primary at frequency ratios ``lam`` (any broadcastable shapes).
 
@@ -63,14 +82,31 @@ def amplification(lam, mu, gamma, zeta, alpha=np.inf):
     alpha : float or array_like
         α = k_b/k; ``np.inf`` for the Kelvin–Voigt absorber.
     """
-    lam = np.asarray(lam, dtype=float)
-    s = 2j * np.asarray(zeta) * lam / np.asarray(gamma)
-    alpha = np.asarray(alpha, dtype=float)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        kappa = np.where(np.isinf(alpha), 1 + s, 1 + alpha * s / (alpha + s))
-    g2k = np.asarray(gamma) ** 2 * kappa
-    l2 = lam**2
-    return (g2k - l2) / ((1 - l2) * (g2k - l2) - np.asarray(mu) * g2k * l2)
+    nr, ni, dr, di = _parts(lam, mu, gamma, zeta, alpha)
+    return (nr + 1j * ni) / (dr + 1j * di)
+
+
+def magnitude(lam, mu, gamma, zeta, alpha=np.inf):
+    """|X/X_st| of the primary at frequency ratios ``lam``: ``abs(amplification(...))`` without
+    complex numbers.
+
+    Parameters
+    ----------
+    lam : array_like
+        λ = ω/ω_r.
+    mu, gamma, zeta : float or array_like
+        μ_e, γ, ζ (see the module docstring).
+    alpha : float or array_like
+        α = k_b/k; ``np.inf`` for the Kelvin–Voigt absorber.
+
+    Examples
+    --------
+    >>> lam = np.array([0.8, 1.0, 1.2])
+    >>> bool(np.allclose(magnitude(lam, 0.1, 0.9, 0.15, 2.0), abs(amplification(lam, 0.1, 0.9, 0.15, 2.0))))
+    True
+    """
+    nr, ni, dr, di = _parts(lam, mu, gamma, zeta, alpha)
+    return np.sqrt((nr * nr + ni * ni) / (dr * dr + di * di))
 
 
 def fixed_points(mu, gamma, alpha=np.inf):
@@ -105,7 +141,7 @@ def fixed_points(mu, gamma, alpha=np.inf):
         coeffs = [-2.0, 2 * (1 + p) + mu * p, -2 * (p + q) - 2 * mu * q, 2 * q]
         x = np.sort(np.roots(coeffs).real)
     lam = np.sqrt(x)
-    h = np.abs(amplification(lam, mu, gamma, 0.0, alpha))
+    h = magnitude(lam, mu, gamma, 0.0, alpha)
     return lam, h
 
 
@@ -113,6 +149,7 @@ def fixed_points(mu, gamma, alpha=np.inf):
 
 
 _LAM = np.linspace(0.2, 3.0, 1401)  # resonances of a 2-DOF absorber system for μ_e <= 1
+_ZOOM = (_LAM[1] - _LAM[0]) * np.linspace(-1.0, 1.0, 41)  # a grid step either side of a grid maximum
 
 
 def resonance_peaks(mu, gamma, zeta, alpha=np.inf):
@@ -123,21 +160,15 @@ def resonance_peaks(mu, gamma, zeta, alpha=np.inf):
     A grid of 1401 points over λ ∈ [0.2, 3], then a 41-point zoom around each grid maximum
     and a parabola through the zoomed maximum: heights to about 1e-10 relative.
     """
-    h = np.abs(amplification(_LAM, mu, gamma, zeta, alpha))
+    h = magnitude(_LAM, mu, gamma, zeta, alpha)
     i = np.flatnonzero((h[1:-1] > h[:-2]) & (h[1:-1] >= h[2:])) + 1
     if i.size == 0:
         k = int(np.argmax(h))
         return [(float(_LAM[k]), float(h[k]))]
-    step = _LAM[1] - _LAM[0]
-    zoom = np.linspace(-1.0, 1.0, 41)
-    lam = _LAM[i][:, None] + step * zoom[None, :]  # (n_peaks, 41)
-    hz = np.abs(amplification(lam, mu, gamma, zeta, alpha))
-    out = []
-    for row_l, row_h in zip(lam, hz, strict=True):
-        k = int(np.clip(np.argmax(row_h), 1, row_h.size - 2))
-        x, y = parabola_vertex(row_l, row_h, k)
-        out.append((float(x), float(y)))
-    return out
+    lam = _LAM[i][:, None] + _ZOOM  # (n_peaks, 41)
+    hz = magnitude(lam, mu, gamma, zeta, alpha)
+    x, y = parabola_vertex(lam, hz, np.clip(hz.argmax(axis=1), 1, _ZOOM.size - 2))
+    return list(zip(x.tolist(), y.tolist(), strict=True))
 
 
 def peak(mu, gamma, zeta, alpha=np.inf) -> float:
@@ -307,10 +338,17 @@ def _hinf(mu, start: Design, kelvin_voigt: bool, starts=3) -> Design:
         a = np.inf if kelvin_voigt else np.exp(x[2])
         return g, z, a
 
+    known = {}  # SLSQP asks both constraints, and their finite differences, at the same points
+
     def peaks_of(x):
-        g, z, a = unpack(x)
-        pk = resonance_peaks(mu, g, z, a)
-        return pk[0][1], pk[-1][1]
+        key = np.asarray(x, dtype=float).tobytes()
+        if key not in known:
+            if len(known) >= 4096:
+                known.clear()
+            g, z, a = unpack(x)
+            pk = resonance_peaks(mu, g, z, a)
+            known[key] = pk[0][1], pk[-1][1]
+        return known[key]
 
     x0 = [np.log(start.gamma), np.log(start.zeta)] + ([] if kelvin_voigt else [np.log(start.alpha)])
     lo, hi = np.array(x0) - 3.0, np.array(x0) + 3.0

@@ -42,15 +42,33 @@ def parabola_vertex(x, y, k):
     Parameters
     ----------
     x, y : ndarray
-        Grid and values (``y[k]`` a discrete extremum, so the vertex lies within half a step).
-    k : int
-        Index of the middle sample.
+        Grid and values (``y[k]`` a discrete extremum, so the vertex lies within half a step);
+        2-D for one grid per row.
+    k : int or ndarray of int
+        Index of the middle sample (2-D ``x, y``: one index per row).
+
+    Returns
+    -------
+    (float, float) or (ndarray, ndarray)
+        The vertex; one per row for 2-D ``x, y``.
+
+    Examples
+    --------
+    >>> x = np.array([0.0, 1.0, 2.0])
+    >>> parabola_vertex(x, 1.0 - (x - 1.2) ** 2, 1)
+    (1.2, 1.0)
     """
-    y0, y1, y2 = y[k - 1], y[k], y[k + 1]
+    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    if y.ndim == 1:
+        vx, vy = parabola_vertex(x[None], y[None], np.array([k]))
+        return float(vx[0]), float(vy[0])
+    r, k = np.arange(y.shape[0]), np.asarray(k)
+    y0, y1, y2 = y[r, k - 1], y[r, k], y[r, k + 1]
     den = y0 - 2 * y1 + y2
-    shift = float(np.clip(0.5 * (y0 - y2) / den, -0.5, 0.5)) if den != 0 else 0.0
-    dx = 0.5 * (x[k + 1] - x[k - 1])
-    return float(x[k] + shift * dx), float(y1 - 0.25 * (y0 - y2) * shift)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        shift = np.where(den != 0, np.clip(0.5 * (y0 - y2) / den, -0.5, 0.5), 0.0)
+    dx = 0.5 * (x[r, k + 1] - x[r, k - 1])
+    return x[r, k] + shift * dx, y1 - 0.25 * (y0 - y2) * shift
 
 
 def local_extrema(f, y, kind: str) -> list[Extremum]:
