@@ -343,3 +343,21 @@ def test_the_position_sweep_moves_a_unit_to_the_stations_of_a_basis_known_only_t
     for r in rows:  # each row is the unit at the station it names
         phi = coarse.scaled_to_modal_mass(v.carbody.mass).at([r["xi_m"]])[0, 0]
         assert r["phi"] == pytest.approx(phi, rel=1e-12)
+
+
+def test_the_hinf_search_evaluates_each_point_once(monkeypatch):
+    """SLSQP asks both peak constraints, and their finite differences, at the same points: each
+    point's peaks are computed once in the search (and once more for the design found)."""
+    start = dva.three_element_fixed_point(0.1)
+    asked = []
+    real = dva.resonance_peaks
+
+    def spy(mu, gamma, zeta, alpha=np.inf):
+        asked.append((gamma, zeta, alpha))
+        return real(mu, gamma, zeta, alpha)
+
+    monkeypatch.setattr(dva, "resonance_peaks", spy)
+    monkeypatch.setattr(dva, "three_element_fixed_point", lambda mu: start)
+    d = dva.three_element_hinf(0.1, starts=1)
+    assert len(asked) > 50 and len(set(asked)) == len(asked) - 1
+    assert asked[-1] == (d.gamma, d.zeta, d.alpha) and d.peak <= start.peak
