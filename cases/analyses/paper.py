@@ -412,12 +412,11 @@ def reproduce(
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
 
-    # the mode count of the last model is done here: the two halves then take about as long
-    *beside_counts, here_count = model_study.MODE_COUNT_MODELS
-
     def other_half():  # what needs no Table 3, computed and drawn in a process beside this one
         models = model_study.models_side_by_side(default, speed_kmh)
-        count = {src: model_study.mode_count(default, src, speed_kmh) for src in beside_counts}
+        count = {
+            src: model_study.mode_count(default, src, speed_kmh) for src in model_study.MODE_COUNT_MODELS
+        }
         sweeps = absorber_sweeps(v, eq_name, V)
         for name, draw in _theory_figures(default, sweeps, models[1]).items():
             atomic_write(out / name, draw)
@@ -433,10 +432,8 @@ def reproduce(
         rubber = _rubber(v, eq_name, t3, V)
         schemes = scheme_frfs(v, eq_name, t3, V)
         write_figures(out, _vehicle_figures(default, figs2, t3, schemes, sweep, filt))
-        last_count = model_study.mode_count(default, here_count, speed_kmh)
         write_frf_csv(out / f"frf_{speed_kmh:g}kmh.csv", frfs[default.name], ["carbody_centre", eq_name])
         carbody_models, mode_count, sweeps = others()
-    mode_count[here_count] = last_count
     ab = absorber_results(v, eq_name, V, table3=t3, sweeps=sweeps, schemes=schemes)
     done("absorber")
     summary = _summary(default, cases, figs2, frfs, ab, sweep, filt)
