@@ -20,7 +20,7 @@ from ._timing import machine
 def _command(out, cache, serial=False) -> float:
     # serial: one process for everything (the H∞ table and the figures one after the other)
     env = {**os.environ, "CARBODY_CACHE_DIR": cache, "CARBODY_PARALLEL": "0" if serial else "1"}
-    code = "import sys; from carbody.cli import main; sys.exit(main(sys.argv[1:]))"
+    code = "from carbody.cli import console; console()"  # what the installed `carbody` runs
     t0 = time.perf_counter()
     subprocess.run(
         [sys.executable, "-c", code, "paper", "--quiet", "--out", out],

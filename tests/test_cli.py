@@ -367,3 +367,19 @@ def test_every_lazy_choice_is_the_defining_modules_names():
     assert choices[("modes", "model")] == choices[("paper", "carbody_model")] == MODELS
     assert choices[("design", "objective")] == tuple(OBJECTIVES)
     assert choices[("design", "write_scheme")] == (*KINDS, *RUBBER_SCHEMES)
+
+
+def test_the_program_exits_with_the_commands_code(tmp_path):
+    """`carbody` (the console entry) ends with the code of the command it ran."""
+    import subprocess
+    import sys
+
+    def run(*argv):
+        code = "from carbody.cli import console; console()"
+        return subprocess.run([sys.executable, "-c", code, *argv], capture_output=True, text=True)
+
+    ok = run("check", "paper_set_a")
+    assert ok.returncode == 0 and "a valid vehicle file" in ok.stdout
+    (tmp_path / "v.toml").write_text("[carbody]\nlength_mm = 3\n")
+    bad = run("check", str(tmp_path / "v.toml"))
+    assert bad.returncode == 2 and "v.toml" in bad.stderr
