@@ -69,15 +69,20 @@ def test_the_lanczos_iteration_limits_openblas_and_leaves_pardiso_its_threads():
 
 
 def test_work_beside_runs_in_another_process_and_brings_back_its_result_or_its_error(monkeypatch):
+    import gc
     import os
 
     from carbody.analyses.executors import beside
 
     data = np.arange(5.0)
-    with beside(lambda: (os.getpid(), data.sum())) as other:
+    with beside(lambda: (os.getpid(), data.sum(), gc.get_freeze_count())) as other:
         here = os.getpid()
-        pid, total = other()
+        frozen_here = gc.get_freeze_count()
+        pid, total, frozen_there = other()
     assert total == 10.0 and pid != here  # forked: it saw the caller's data
+    # the objects made before the fork are out of both processes' collections while they work,
+    # and back in this one's afterwards
+    assert frozen_here > 1000 and frozen_there > 1000 and gc.get_freeze_count() == 0
 
     def broken():
         raise ValueError("no such mode")
@@ -102,3 +107,30 @@ def test_the_paper_split_over_two_processes_gives_the_numbers_of_one(tmp_path, m
     assert sorted(p.name for p in (tmp_path / "two").iterdir()) == sorted(
         p.name for p in (tmp_path / "one").iterdir()
     )
+
+
+def test_a_saved_figure_is_laid_out_tight_and_drawn_once(tmp_path):
+    import matplotlib.pyplot as plt
+
+    from carbody.reports.style import save
+
+    def figure():
+        fig, ax = plt.subplots()
+        ax.semilogy([1, 2, 3], [1, 10, 100])
+        ax.set_xlabel("frequency [Hz]")
+        ax.set_ylabel("a long label of an acceleration [(m/s²)/m]")
+        ax.set_title("a title")
+        return fig
+
+    reference = figure()
+    reference.tight_layout()
+    reference.savefig(tmp_path / "reference.png", dpi=120)
+    fig = figure()
+    draws = []
+    fig.canvas.mpl_connect("draw_event", draws.append)
+    save(fig, tmp_path / "saved.png")
+    # the tight layout's margins, and one draw (savefig drew twice after fig.tight_layout())
+    assert fig.subplotpars.left == reference.subplotpars.left > 0.1
+    assert len(draws) == 1
+    assert plt.imread(tmp_path / "saved.png").shape == plt.imread(tmp_path / "reference.png").shape
+    assert np.array_equal(plt.imread(tmp_path / "saved.png"), plt.imread(tmp_path / "reference.png"))

@@ -7,6 +7,7 @@ scheduling stays with Dask.
 from __future__ import annotations
 
 import contextlib
+import gc
 import multiprocessing
 import os
 import sys
@@ -158,6 +159,10 @@ def beside(work):
         return
     key = id(work)
     _BESIDE[key] = work
+    # the objects made so far are left out of the garbage collector's scans while both
+    # processes work: the child's collections then do not write to (and copy) the pages it
+    # shares with this process, and neither process scans them again
+    gc.freeze()
     ex = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("fork"), initializer=_stoppable)
     try:
         future = ex.submit(_run_beside, key)  # forks now: the child holds ``work``
@@ -170,4 +175,6 @@ def beside(work):
             proc.terminate()
         ex.shutdown(wait=False, cancel_futures=True)
         raise
+    finally:
+        gc.unfreeze()
     ex.shutdown(wait=True)
