@@ -169,6 +169,37 @@ def test_fig2_peak_frequencies_within_half_percent(case, request):
         assert peaks[key] == pytest.approx(stated, rel=0.005), key
 
 
+def test_fig2_says_which_peaks_a_vehicle_does_not_show(set_a):
+    from carbody.reports.report import fig2_table
+
+    assert fig2(set_a).notes() == []
+    # a mount damped far past critical (zeta about 2.7) holds the unit as if rigid: one peak, at
+    # the rigid-equipment bending frequency, and no lower and upper peak
+    v = set_a.vehicle
+    stuck = fig2(replace(set_a, vehicle=v.with_mount(KelvinVoigt(1.139e7, 1e6))))
+    peaks = stuck.peak_frequencies()
+    assert peaks["elastic_lower_hz"] is None and peaks["elastic_upper_hz"] is None
+    assert peaks["bending_rigid_hz"] == pytest.approx(9.5, rel=0.005)
+    (note,) = stuck.notes()
+    assert "shows 1 peak in 4–20 Hz (at " in note
+    at = float(note.split("(at ")[1].split(" Hz")[0])
+    assert at == pytest.approx(peaks["bending_rigid_hz"], rel=0.01)  # near the rigid unit's peak
+    # both suspension stages 20x stiffer lift the bounce above 3 Hz: no bounce peak below it
+    stiff = replace(
+        v,
+        primary=replace(v.primary, stiffness=20 * v.primary.stiffness),
+        secondary=replace(v.secondary, stiffness=20 * v.secondary.stiffness),
+    )
+    high = fig2(replace(set_a, vehicle=stiff))
+    assert high.peak_frequencies()["bounce_hz"] is None and "no peak below 3 Hz" in high.notes()[0]
+    # the report's table says so in the cells and after the table
+    by_case = {"a": fig2(set_a).peak_frequencies(), "stuck": peaks}
+    lines = fig2_table(by_case, {"elastic_lower_hz": 8.35}, {"stuck": stuck.notes()})
+    (row,) = [line for line in lines if line.startswith("| elastic equipment, lower")]
+    assert row.endswith("| 8.350 (-0.000 %) | not shown |")
+    assert lines[-1] == f"Not shown by `stuck`: {note}."
+
+
 def test_damped_eigenfrequencies_of_reference_script(set_a):
     """model.md §9: damped eigenfrequencies 1.29 / 10.32 (bare), 9.52 (rigid), 8.49 / 12.74 Hz (elastic)."""
     v = set_a.vehicle

@@ -43,6 +43,10 @@ RIDE_SPEEDS_KMH = np.arange(160.0, 361.0, 20.0)
 #: The paper's keys (``frf_at_speed``, ``filter_at_speed_hz``) hold the values at the case's [paper] speed_kmh.
 
 
+#: Below this frequency [Hz] the bare carbody's largest FRF peak is its bounce (Fig. 2).
+BOUNCE_BELOW_HZ = 3.0
+
+
 @dataclass(frozen=True)
 class Fig2:
     """Carbody-centre acceleration FRFs, in-phase input, for the three equipment schemes."""
@@ -51,21 +55,44 @@ class Fig2:
     rigid: FrequencyResponse
     elastic: FrequencyResponse
 
+    def _bounce(self):
+        return [e for e in self.bare.peaks("carbody_centre") if e.f_hz < BOUNCE_BELOW_HZ]
+
+    def _elastic(self):
+        """The elastic-equipment FRF's two largest peaks in the bending band, by frequency."""
+        largest = sorted(self.elastic.peaks("carbody_centre", PEAK_BAND_HZ), key=lambda e: -e.value)[:2]
+        return sorted(largest, key=lambda e: e.f_hz)
+
     def peak_frequencies(self) -> dict:
-        """The five FRF-peak frequencies the paper quotes for Fig. 2 [Hz]."""
+        """The five FRF-peak frequencies the paper quotes for Fig. 2 [Hz]; None for a peak this
+        vehicle's FRFs do not show (:meth:`notes` says which and why)."""
         c = "carbody_centre"
-        bare = self.bare.peaks(c)
-        elastic = sorted(self.elastic.peaks(c, PEAK_BAND_HZ), key=lambda e: -e.value)[:2]
-        if len(elastic) < 2:
-            raise ValueError("the elastic-equipment FRF shows fewer than two peaks in 4–20 Hz")
-        lower, upper = sorted(e.f_hz for e in elastic)
+        bounce, elastic = self._bounce(), self._elastic()
+        two = len(elastic) == 2
         return {
-            "bounce_hz": max((e for e in bare if e.f_hz < 3.0), key=lambda e: e.value).f_hz,
+            "bounce_hz": max(bounce, key=lambda e: e.value).f_hz if bounce else None,
             "bending_bare_hz": self.bare.peak(c, PEAK_BAND_HZ).f_hz,
             "bending_rigid_hz": self.rigid.peak(c, PEAK_BAND_HZ).f_hz,
-            "elastic_lower_hz": lower,
-            "elastic_upper_hz": upper,
+            "elastic_lower_hz": elastic[0].f_hz if two else None,
+            "elastic_upper_hz": elastic[1].f_hz if two else None,
         }
+
+    def notes(self) -> list[str]:
+        """Why a peak of :meth:`peak_frequencies` is None: the sentences for the report."""
+        out = []
+        if not self._bounce():
+            out.append(
+                f"the bare carbody's FRF has no peak below {BOUNCE_BELOW_HZ:g} Hz (no bounce peak there)"
+            )
+        elastic = self.elastic.peaks("carbody_centre", PEAK_BAND_HZ)
+        if len(elastic) < 2:
+            at = f" (at {elastic[0].f_hz:.3f} Hz)" if elastic else ""
+            out.append(
+                f"the elastic-equipment FRF shows {len(elastic)} peak{'s' * (len(elastic) != 1)} in "
+                f"{PEAK_BAND_HZ[0]:g}–{PEAK_BAND_HZ[1]:g} Hz{at}, not the two of an equipment that "
+                "splits the bending peak: no lower and upper peak"
+            )
+        return out
 
 
 def fig2(case: VehicleCase, f_hz=F_HZ) -> Fig2:
@@ -198,7 +225,9 @@ class PaperSummary:
     speed_kmh : float
         The case's ``[paper] speed_kmh``: every ``*_at_speed`` value is at this speed [km/h].
     fig2, fig2_by_case : dict
-        Fig. 2 peak frequencies [Hz] of the main case, and of every case.
+        Fig. 2 peak frequencies [Hz] of the main case, and of every case (None: not shown).
+    fig2_notes : dict
+        Per case whose FRFs do not show a Fig. 2 peak, the sentences saying which and why.
     filter_at_speed_hz : dict
         Table 2: the geometric filtering frequencies [Hz] at the speed.
     frf_at_speed : dict
@@ -223,6 +252,7 @@ class PaperSummary:
     speed_kmh: float
     fig2: dict
     fig2_by_case: dict
+    fig2_notes: dict
     filter_at_speed_hz: dict
     frf_at_speed: dict
     frf_at_speed_minima_hz: list
@@ -256,6 +286,7 @@ def _summary(default, cases, figs2, frfs, ab: AbsorberResults, sweep, filt) -> P
             "speed_kmh": default.paper.speed_kmh,
             "fig2": figs2[default.name].peak_frequencies(),
             "fig2_by_case": {n: f.peak_frequencies() for n, f in figs2.items()},
+            "fig2_notes": {n: f.notes() for n, f in figs2.items() if f.notes()},
             "filter_at_speed_hz": {k: val.tolist() for k, val in filt.items()},
             "frf_at_speed": {n: _peaks_at_speed(frfs[n], cases[n].vehicle.equipment[0].name) for n in cases},
             "frf_at_speed_minima_hz": [

@@ -32,6 +32,9 @@ def run(args) -> int:
         )
     print_file_report(summary.carbody_model.get("file"))
     f2 = summary.fig2
-    print(f"case {summary.case}: Fig. 2 peaks " + ", ".join(f"{k} {v:.3f}" for k, v in f2.items()))
+    shown = ", ".join(f"{k} {'not shown' if v is None else f'{v:.3f}'}" for k, v in f2.items())
+    print(f"case {summary.case}: Fig. 2 peaks {shown}")
+    for note in summary.fig2_notes.get(summary.case, []):
+        print(f"case {summary.case}: {note}")
     print(f"wrote {args.out}/report.md and figures in {time.perf_counter() - t0:.1f} s")
     return 0

@@ -26,10 +26,49 @@ def _rel(a, b):
     return f"{100 * (a - b) / b:+.3f} %"
 
 
+def fig2_table(by_case: dict, stated: dict, notes: dict) -> list[str]:
+    """The lines of the Fig. 2 table: each case's peak frequencies beside the paper's, "not
+    shown" where a case's FRFs have no such peak, and then the notes that say why.
+
+    Parameters
+    ----------
+    by_case : dict
+        ``{case: {key of FIG2_ROWS: frequency [Hz] or None}}``.
+    stated : dict
+        The paper's stated frequencies [Hz] by key (missing keys: not stated).
+    notes : dict
+        ``{case: [sentence, ...]}`` for the cases with a peak not shown.
+
+    Examples
+    --------
+    >>> lines = fig2_table({"a": dict.fromkeys(("bounce_hz", "bending_bare_hz", "bending_rigid_hz",
+    ...     "elastic_lower_hz", "elastic_upper_hz"), 1.0)}, {"bounce_hz": 1.3}, {})
+    >>> lines[2]
+    '| bounce peak, no equipment | 1.3 | 1.000 (-23.077 %) |'
+    """
+    names = list(by_case)
+    lines = [
+        "| quantity | paper [Hz] | " + " | ".join(f"{n} [Hz] (diff.)" for n in names) + " |",
+        "|---|---|" + "---|" * len(names),
+    ]
+    for key, text in FIG2_ROWS:
+        ref = stated.get(key)
+        cells = []
+        for n in names:
+            val = by_case[n][key]
+            if val is None:
+                cells.append("not shown")
+            else:
+                cells.append(f"{val:.3f} ({_rel(val, ref)})" if ref else f"{val:.3f}")
+        lines.append(f"| {text} | {ref if ref is not None else '–'} | " + " | ".join(cells) + " |")
+    for n, why in notes.items():
+        lines += ["", f"Not shown by `{n}`: " + "; ".join(why) + "."]
+    return lines
+
+
 def paper_report(summary, cases: dict) -> str:
     """The reproduction report (figures are referenced by file name)."""
     default = summary.case
-    stated = summary.paper_stated
     names = list(summary.fig2_by_case)
     lines = [
         "# carbody — reproduction of the seed paper",
@@ -43,16 +82,8 @@ def paper_report(summary, cases: dict) -> str:
         "",
         "![Fig. 2](fig2.png)",
         "",
-        "| quantity | paper [Hz] | " + " | ".join(f"{n} [Hz] (diff.)" for n in names) + " |",
-        "|---|---|" + "---|" * len(names),
+        *fig2_table(summary.fig2_by_case, summary.paper_stated, summary.fig2_notes),
     ]
-    for key, text in FIG2_ROWS:
-        ref = stated.get(key)
-        cells = []
-        for n in names:
-            val = summary.fig2_by_case[n][key]
-            cells.append(f"{val:.3f} ({_rel(val, ref)})" if ref else f"{val:.3f}")
-        lines.append(f"| {text} | {ref if ref is not None else '–'} | " + " | ".join(cells) + " |")
     filt = summary.filter_at_speed_hz
     v = summary.speed_kmh
     lines += [
