@@ -269,6 +269,13 @@ def test_an_equipment_too_light_to_be_an_absorber_is_refused_plainly(set_a):
         match=r"equipment 'equipment' \(0.001 kg at ξ = 0 m\) is too light .* mass ratio is 6.76e-08",
     ):
         design_mount(light, unit.name, "three_element")
+    with pytest.raises(ValueError) as light_at_centre:
+        design_mount(light, unit.name, "kelvin_voigt")
+    assert "node" not in str(light_at_centre.value)  # the mode moves at the centre: the unit is light
+    # the whole unit at a node of the bending mode (ξ = -6.896 m, φ about 2e-5 there): refused,
+    # and the message says where the trouble is
+    with pytest.raises(ValueError, match=r"3000 kg at ξ = -6.896 m.*φ = 2e-05 .*near one of its nodes"):
+        design_mount(v.with_equipment(replace(unit, xi=-6.896)), unit.name, "kelvin_voigt")
     design_mount(
         v.with_equipment(replace(unit, mass=5.0)), unit.name, "three_element"
     )  # 5 kg: a mass ratio of 3e-4, designed

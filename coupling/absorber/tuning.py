@@ -98,6 +98,8 @@ def mount_from_design(design: dva.Design, absorber_mass: float, omega_r: float):
 #: and the absorber's effect vanish, and the three-element fixed-point equations have no
 #: solution in floating point (seen from μ = 1e-6).
 MIN_MASS_RATIO = 1e-5
+#: |φ| [-] (modal mass = carbody mass) below which a unit is said to sit near a node of the mode.
+NODE_PHI = 0.1
 
 
 def design_mount(vehicle, equipment, kind, method="closed-form", refined=False, mode=0):
@@ -122,11 +124,19 @@ def design_mount(vehicle, equipment, kind, method="closed-form", refined=False, 
     m = mr.reduced_mass if refined else vehicle.unit(equipment).mass
     if not mu >= MIN_MASS_RATIO:
         unit = vehicle.unit(equipment)
+        # φ with modal mass = carbody mass is of order 1 to 2 where the mode moves (a free-free
+        # beam: 1.6 at the centre, 2 at the ends)
+        node = (
+            f"; the mode hardly moves there (φ = {mr.phi:.2g} with modal mass = carbody mass): ξ is near "
+            "one of its nodes, move the unit towards the centre or an end"
+            if abs(mr.phi) < NODE_PHI
+            else ""
+        )
         raise ValueError(
             f"equipment {equipment!r} ({unit.mass:g} kg at ξ = {unit.xi:g} m) is too light to act as an absorber of "
             f"the carbody's mode {mode + 1} ({mr.omega_r / (2 * np.pi):.3f} Hz): its mass ratio is {mu:.3g}, "
             f"below {MIN_MASS_RATIO:g} (about {unit.mass * MIN_MASS_RATIO / mu:.3g} kg there), where the tuned "
-            "absorber would change the response by a fraction of a percent"
+            f"absorber would change the response by a fraction of a percent{node}"
         )
     design = single_mode_design(float(mu), kind, method)
     return mount_from_design(design, m, mr.omega_r), design, mr
