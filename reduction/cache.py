@@ -17,7 +17,7 @@ from pathlib import Path
 from .basis import ModalBasis
 from .io import load_modal_basis, save_modal_basis
 
-CACHE_VERSION = 2  # 2: shell entries carry their discretisation estimate
+CACHE_VERSION = 3  # 2: shell entries carry their discretisation estimate; 3: axial modes named (AXIAL-n)
 
 
 class CacheWarning(UserWarning):

@@ -12,7 +12,9 @@ For every mode, three measures:
 Labels: ``VERT-BEND-n`` (beam fraction > 0.8, KE_z > 0.6, MAC with bending shape n > 0.9),
 ``LAT-BEND-n`` (the same with y), ``TORSION-n`` (the sections' rotation about the carbody axis
 carries more than half of the mode's kinetic energy, and the twist along the carbody has a MAC
-> 0.9 with the free–free torsion shape cos(nπx/L)), else ``LOCAL``. Torsion is judged by the
+> 0.9 with the free–free torsion shape cos(nπx/L)), ``AXIAL-n`` (beam fraction > 0.8, KE_x > 0.6
+and the sections' axial motion with a MAC > 0.9 with the free–free rod shape cos(nπx/L): the
+carbody stretching as a bar), else ``LOCAL``. Torsion is judged by the
 section rotation alone: a thin-walled tube warps axially as it twists, which no plane section
 follows, so its beam fraction can lie below 0.8 while the rotation still carries the mode. Every mode also gets a score KE_z · beam · MAC₁ for first vertical bending; when no
 mode passes, the first vertical bending is reported as refused with its ranked candidates, and a
@@ -48,7 +50,8 @@ def beam_bending_shapes(x, length, n=3) -> np.ndarray:
 
 
 def torsion_shapes(x, length, n=3) -> np.ndarray:
-    """Free–free uniform torsion shapes cos(kπx/L), k = 1..n, at ``x`` [m] in [0, ``length``]."""
+    """Free–free uniform torsion shapes cos(kπx/L), k = 1..n, at ``x`` [m] in [0, ``length``]
+    (also the axial shapes of a free–free uniform bar)."""
     s = np.clip(np.asarray(x, dtype=float) / length, 0, 1)
     return np.column_stack([np.cos(k * np.pi * s) for k in range(1, n + 1)])
 
@@ -76,6 +79,8 @@ class ModeIdentification:
         Share of each mode's kinetic energy carried by the sections' rotation about the axis.
     mac_torsion : ndarray, shape (n_modes, n_shapes), optional
         MAC of the station-wise twist with the free–free torsion shapes.
+    mac_axial : ndarray, shape (n_modes, n_shapes), optional
+        MAC of the station-wise axial motion with the free–free bar shapes.
     """
 
     f_hz: np.ndarray
@@ -90,6 +95,7 @@ class ModeIdentification:
     w_station: np.ndarray
     twist_share: np.ndarray | None = None
     mac_torsion: np.ndarray | None = None
+    mac_axial: np.ndarray | None = None
 
     def find(self, label: str) -> list[int]:
         return [k for k, lab in enumerate(self.labels) if lab == label]
@@ -167,6 +173,7 @@ def identify_modes(
     w_st = np.zeros((stations.size, nm))
     v_st = np.zeros((stations.size, nm))
     t_st = np.zeros((stations.size, nm))
+    u_st = np.zeros((stations.size, nm))
     for i in range(stations.size):
         sel = np.flatnonzero(st_index == i)
         mi = m[sel]
@@ -191,13 +198,14 @@ def identify_modes(
         # rotation about the carbody axis (θ_x) alone
         Ax = Aw[:, 3:4] @ coef[3:4]
         rot_ke += np.sum(Ax**2, axis=0)
-        w_st[i], v_st[i], t_st[i] = coef[2], coef[1], coef[3]
+        u_st[i], w_st[i], v_st[i], t_st[i] = coef[0], coef[2], coef[1], coef[3]
     beam = fit_ke / ke_tot
     torsion = rot_ke / np.where(fit_ke > 0, fit_ke, 1.0)
     twist = rot_ke / ke_tot
     Y = beam_bending_shapes(stations, length, n_shapes)
     mac_w, mac_v = mac(w_st, Y), mac(v_st, Y)
     mac_t = mac(t_st, torsion_shapes(stations, length, n_shapes))
+    mac_u = mac(u_st, torsion_shapes(stations, length, n_shapes))
     score = ke[:, 2] * beam * mac_w[:, 0]
     labels = []
     for k in range(nm):
@@ -207,13 +215,15 @@ def identify_modes(
             labels.append(f"LAT-BEND-{int(np.argmax(mac_v[k])) + 1}")
         elif twist[k] > TORSION_MIN and mac_t[k].max() > MAC_MIN:
             labels.append(f"TORSION-{int(np.argmax(mac_t[k])) + 1}")
+        elif beam[k] > BEAM_MIN and ke[k, 0] > KE_MIN and mac_u[k].max() > MAC_MIN:
+            labels.append(f"AXIAL-{int(np.argmax(mac_u[k])) + 1}")
         else:
             labels.append("LOCAL")
     # the lowest of several modes matching one bending shape keeps the label; others are LOCAL
     seen = set()
     for k in np.argsort(f_hz):
         lab = labels[k]
-        if lab.startswith(("VERT-BEND", "LAT-BEND", "TORSION")):
+        if lab.startswith(("VERT-BEND", "LAT-BEND", "TORSION", "AXIAL")):
             if lab in seen:
                 labels[k] = "LOCAL"
             seen.add(lab)
@@ -230,4 +240,5 @@ def identify_modes(
         w_st,
         twist,
         mac_t,
+        mac_u,
     )

@@ -540,6 +540,24 @@ def test_the_shells_first_torsion_mode_is_labelled_so():
     assert ident.twist_share[k[0]] > 0.5 and ident.beam_fraction[k[0]] < 0.8  # warping: not a plane section
 
 
+def test_the_shells_first_axial_mode_is_labelled_so_at_the_bars_frequency():
+    from carbody.build.carbody_models import shell_carbody
+
+    case = load_vehicle("paper_set_a")
+    cb = shell_carbody(case.spec, case.path)
+    ident = solve_shell(assemble_shell(cb, 0.625, half=True), 12).identification
+    (k,) = ident.find("AXIAL-1")
+    # the carbody stretching as a free-free bar: f = (1/2L) √(EA/m'), with the walls' E A and
+    # the carbody's mass per length (25.785 Hz; the shell 25.705 Hz)
+    L, area = case.spec.carbody.length_m, cb.section.properties()["area_m2"]
+    bar = np.sqrt(cb.wall.youngs_modulus * area / (case.spec.carbody.mass_kg / L)) / (2 * L)
+    assert ident.f_hz[k] == pytest.approx(bar, rel=0.01)
+    assert ident.beam_fraction[k] > 0.95 and ident.ke[k, 0] > 0.95 and ident.mac_axial[k, 0] > 0.99
+    # no mode left LOCAL moves its sections along the axis as a whole
+    local = [j for j, lab in enumerate(ident.labels) if lab == "LOCAL"]
+    assert local and all(ident.ke[j, 0] < 0.6 or ident.beam_fraction[j] < 0.8 for j in local)
+
+
 # --- the shell says how good it is ---------------------------------------------------------------
 
 

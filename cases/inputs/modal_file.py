@@ -12,7 +12,7 @@ Nastran, Abaqus or modal-test software export. Reading one:
 * modes are identified by what they are, as the shell's are (:func:`carbody.reduction.identify.
   identify_modes`, uniform nodal weights): the rigid motion of each cross-section is fitted to
   its nodes, and a mode is kept when that motion is vertical bending (``VERT-BEND-n``); the
-  others are labelled (``RIGID``, ``LAT-BEND-n``, ``TORSION-n``, ``LOCAL``), dropped and listed;
+  others are labelled (``RIGID``, ``LAT-BEND-n``, ``TORSION-n``, ``AXIAL-n``, ``LOCAL``), dropped and listed;
 * along the carbody a kept mode is the fitted sections' vertical displacement, given the sign
   rule (symmetric modes positive at the centre, antisymmetric ones at the leading end) and
   interpolated to the stations by a cubic spline whose slopes go with the basis;
