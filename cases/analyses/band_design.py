@@ -387,7 +387,7 @@ def console_lines(case_name: str, result: BandResult) -> list[str]:
         u, s = unit_of[c["name"]]
         at = "-" if c["speed_kmh"] is None else f"{c['speed_kmh']:g}"
         lines.append(
-            f"{c['unit']:<22} {c['name'] + ' [' + u + ']':<18} {c['value'] / s:>10.3f} {c['limit'] / s:>10.3f} {c['margin']:>8.3f} {at:>8}"
+            f"{c['unit']:<22} {c['name'] + ' [' + u + ']':<18} {c['value'] / s:>10.3f} {c['limit'] / s:>10.3f} {number(c['margin']):>8} {at:>8}"
         )
     lines.append(
         f"objective: original {band['original_objective']:.4f}, closed-form designs {band['closed_form_objective']:.4f}, "
@@ -443,7 +443,7 @@ def report_text(case: VehicleCase, band: dict, settings: BandSettings) -> str:
     ]
     for c in band["constraints"]:
         L.append(
-            f"| {c['unit']} | {c['name']} | {c['value']:.4g} | {c['limit']:.4g} | {c['margin']:.3f} | {c['speed_kmh'] if c['speed_kmh'] is not None else '-'} |"
+            f"| {c['unit']} | {c['name']} | {c['value']:.4g} | {c['limit']:.4g} | {number(c['margin'])} | {c['speed_kmh'] if c['speed_kmh'] is not None else '-'} |"
         )
     out_cf = [n for n, u in band["closed_form_units"].items() if not u["within_bounds"]]
     viol = [f"{c['unit']} {c['name']}" for c in band["closed_form_constraints"] if c["margin"] < 0]
