@@ -334,6 +334,11 @@ def test_a_kelvin_voigt_design_built_in_rubber_is_mistuned_and_sizing_the_rubber
     peak = "carbody_centre_bending_band_peak"
     assert best[peak] <= tuned[peak] * (1 + 1e-9) < built[peak]
     assert kv[peak] < best[peak]
+    # the table the command prints: a rubber mount has no dashpot, its c is "-", never "nan"
+    lines = result.console_lines()
+    assert not any("nan" in line for line in lines)
+    (row,) = [line for line in lines if line.startswith("rubber_tuned ")]
+    assert row.split()[2:4] == ["-", "-"]  # kb and c
     # a unit on Kelvin-Voigt mounts gets no rubber rows
     plain = {r["scheme"] for r in design_mounts(load_vehicle("paper_set_a")).designs}
     assert not plain & {"kelvin_voigt_in_rubber", "rubber_tuned", "rubber_optimal"}

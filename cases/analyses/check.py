@@ -77,7 +77,7 @@ def rubber_notes(spec) -> list[str]:
                 fit = m.series()
                 out.append(
                     f"equipment[{i}].{where}: fractional Zener, in the state space a Maxwell series of "
-                    f"{len(fit.mount.branches)} branches over {fit.band_hz[0]:g}-{fit.band_hz[1]:g} Hz: worst |k*| error "
+                    f"{len(fit.mount.branches)} branch{'es' * (len(fit.mount.branches) != 1)} over {fit.band_hz[0]:g}-{fit.band_hz[1]:g} Hz: worst |k*| error "
                     f"{100 * fit.max_error_rel:.2f} %, loss angle {fit.max_loss_angle_error_deg:.2f} deg"
                 )
     return out

@@ -15,6 +15,7 @@ import numpy as np
 from carbody.build.vehicle_file import VehicleCase, describe_carbody_model, speed_m_s
 from carbody.conventions import FORMAT_VERSION
 from carbody.reports.output import atomic_write, write_csv, write_json
+from carbody.reports.text import number
 
 
 @dataclass
@@ -127,14 +128,14 @@ class MountDesign:
             f"{'scheme':<22} {'k [kN/m]':>9} {'kb [kN/m]':>10} {'c [kNs/m]':>10} {'gamma':>7} {'zeta':>7} "
             f"{'carbody':>9} {'bend band':>9} {'equipment':>10}",
         ]
-        nan = float("nan")
         for r in self.designs:
-            kb = r.get("kb_per_mount_n_per_m")
             worse = r["worse_than_original"]
+            # a rubber mount has no dashpot: its c is "-", as a Kelvin-Voigt mount's kb is
             lines.append(
-                f"{r['scheme']:<22} {r.get('k_per_mount_n_per_m', r.get('k0_per_mount_n_per_m', nan)) / 1e3:>9.1f} "
-                f"{'-' if kb is None else f'{kb / 1e3:.1f}':>10} {r.get('c_per_mount_ns_per_m', nan) / 1e3:>10.2f} "
-                f"{r.get('gamma', nan):>7.4f} {r.get('zeta', nan):>7.4f} "
+                f"{r['scheme']:<22} {number(r.get('k_per_mount_n_per_m', r.get('k0_per_mount_n_per_m')), '.1f', 1e3, '-'):>9} "
+                f"{number(r.get('kb_per_mount_n_per_m'), '.1f', 1e3, '-'):>10} "
+                f"{number(r.get('c_per_mount_ns_per_m'), '.2f', 1e3, '-'):>10} "
+                f"{number(r.get('gamma'), '.4f', 1.0, '-'):>7} {number(r.get('zeta'), '.4f', 1.0, '-'):>7} "
                 f"{r['carbody_centre_peak']:>9.1f} {r['carbody_centre_bending_band_peak']:>9.1f} "
                 f"{r['equipment_peak']:>10.1f}"
                 + (f"  WORSE than the original at: {', '.join(worse)}" if worse else "")
