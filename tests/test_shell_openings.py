@@ -574,6 +574,19 @@ def test_the_shipped_shell_is_within_its_stated_tolerance_and_says_so():
     assert any(
         "VERT-BEND-1: estimated discretisation error +0." in n for n in described["discretisation_notes"]
     )
+    # a small error keeps its digits: 4.5e-6 is +0.00045 %, not a "+0.00 %" that reads as none
+    from dataclasses import replace
+
+    from carbody.build.discretisation import discretisation_notes
+
+    basis = case.vehicle.carbody.modes
+    small = {**est["VERT-BEND-1"], "rel_error": 4.5e-6}
+    tiny = replace(
+        basis,
+        source={**basis.source, "discretisation": {"mesh_size_m": 0.3, "modes": {"VERT-BEND-1": small}}},
+    )
+    (note,) = discretisation_notes(tiny)
+    assert note.startswith("VERT-BEND-1: estimated discretisation error +0.00045 % at mesh size 0.3 m")
 
 
 def test_a_coarse_shell_warns_and_its_estimate_does_not_understate_the_error(tmp_path):

@@ -813,7 +813,7 @@ def modes_report(t: dict) -> list[str]:
         parts = [
             f"{lab} unknown ({e['method']})"
             if e["rel_error"] is None
-            else f"{lab} {100 * e['rel_error']:+.2f} %"
+            else f"{lab} {100 * e['rel_error']:+.3g} %"
             + (
                 f" (ABOVE the {100 * SHELL_ERROR_TOL:g} % tolerance)"
                 if abs(e["rel_error"]) > SHELL_ERROR_TOL

@@ -94,7 +94,7 @@ def discretisation_notes(basis: ModalBasis, tol: float = SHELL_ERROR_TOL) -> lis
         scale = basis.source.get("frequency_scale", 1.0)
         over = abs(e["rel_error"]) > tol
         out.append(
-            f"{lab}: estimated discretisation error {100 * e['rel_error']:+.2f} % at mesh size {est['mesh_size_m']:g} m "
+            f"{lab}: estimated discretisation error {100 * e['rel_error']:+.3g} % at mesh size {est['mesh_size_m']:g} m "
             f"(converged about {e['converged_hz'] * scale:.4f} Hz; {e['method']})"
             + (
                 f" — ABOVE the {100 * tol:g} % tolerance: refine the mesh (carbody refine --model shell)"
