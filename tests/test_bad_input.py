@@ -173,6 +173,11 @@ VEHICLE_CASES = {
         'type = "rigid"',
         r"k_total_n_per_m is not used by type = 'rigid'",
     ),
+    "one [equipment] table for [[equipment]]": (
+        "[[equipment]]",
+        "[equipment]",
+        r"equipment: is one table; write each as \[\[equipment\]\] \(an array of tables\)",
+    ),
     "unknown key in [paper]": (
         "bounce_hz = 1.3",
         "bounce_frequency_hz = 1.3",

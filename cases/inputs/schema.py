@@ -13,6 +13,7 @@ Units are in the key names. Mount values say whether they are totals over the un
 
 from __future__ import annotations
 
+import re
 import typing
 from typing import Annotated, Literal
 
@@ -865,6 +866,10 @@ def _problem(root, err) -> Problem:
         return Problem(path, "unknown key" + hint, err["input"])
     if kind == "missing":
         return Problem(path, "missing", has_value=False)
+    if kind == "list_type" and isinstance(err["input"], dict):
+        # the TOML slip of [name] for [[name]]: one table where an array of them is read
+        name = re.sub(r"\[\d+\]", "", path)
+        return Problem(path, f"is one table; write each as [[{name}]] (an array of tables)", has_value=False)
     msg = err["msg"].removeprefix("Value error, ")
     if kind in ("model_type", "dict_type") or (isinstance(err["input"], dict) and kind != "value_error"):
         return Problem(path, msg, has_value=False)
