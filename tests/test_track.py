@@ -159,6 +159,13 @@ def test_a_profile_gives_its_units_in_its_header_and_a_wrong_one_is_refused(tmp_
         encoding="utf-8",
     )
     np.testing.assert_allclose(load_profile_csv(mm).z, z, rtol=1e-12)  # mm to m, extra columns skipped
+    # a spreadsheet's export with decimal commas and semicolons reads as the same profile
+    semi = tmp_path / "semicolons.csv"
+    semi.write_text(
+        "# exported\ndistance_m;elevation_mm\n"
+        + "\n".join(f"{a};{float(1e3 * b)!r}".replace(".", ",") for a, b in zip(x, z, strict=True))
+    )
+    np.testing.assert_array_equal(load_profile_csv(semi).z, load_profile_csv(mm).z)
     bare = tmp_path / "bare_mm.csv"
     bare.write_text("\n".join(f"{a},{1e3 * b}" for a, b in zip(x, z, strict=True)))
     with pytest.raises(ValueError, match=r"elevations reach 0.998\d* m.*in mm"):

@@ -358,7 +358,9 @@ def load_profile_csv(path, *, max_gap_factor=1.5) -> Profile:
     A header names the columns with their units (``distance_m``, ``elevation_mm``; m, mm, cm or
     km), and then other columns may be present; a file without a header must hold exactly two
     columns, distance [m] and elevation [m], and an elevation above 0.2 m is refused as a unit
-    mistake. Lines starting with ``#`` are comments; a byte-order mark is allowed.
+    mistake. Lines starting with ``#`` are comments; a byte-order mark is allowed. Columns are
+    separated by commas, or by semicolons with decimal commas (``0,25;1,8``: a spreadsheet's
+    export in much of Europe).
 
     The samples must be finite, strictly increasing in distance and evenly spaced (a spacing
     above ``max_gap_factor`` × the median is a gap and an error); the profile is resampled
@@ -372,11 +374,17 @@ def load_profile_csv(path, *, max_gap_factor=1.5) -> Profile:
     headerless = False
     try:
         with open(path, newline="", encoding="utf-8-sig") as fh:
-            lines = [
-                (i, row) for i, row in enumerate(csv.reader(fh)) if row and not row[0].strip().startswith("#")
-            ]
+            text = fh.read().splitlines()
     except UnicodeDecodeError:
         raise ValueError(f"{path}: not a text (CSV) file") from None
+    # a spreadsheet's export where the decimal sign is a comma separates its columns by ';'
+    first = next((t for t in text if t.strip() and not t.strip().startswith("#")), "")
+    semicolons = ";" in first
+    lines = [
+        (i, [c.replace(",", ".") for c in row] if semicolons else row)
+        for i, row in enumerate(csv.reader(text, delimiter=";" if semicolons else ","))
+        if row and not row[0].strip().startswith("#")
+    ]
     for n, (i, row) in enumerate(lines):
         if n == 0 and not _is_number(row[0]):
             cols = _profile_columns(row, path)
