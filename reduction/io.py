@@ -30,6 +30,52 @@ UNITS = {
 }
 
 
+def csv_rows(path) -> list[tuple[int, list[str]]]:
+    """The rows of a CSV file as ``(line index, fields)``, blank and ``#`` comment lines left out.
+
+    Columns are separated by commas, or by semicolons with decimal commas (``0,25;1,8``: a
+    spreadsheet's export in much of Europe), told by the first row that is read; a byte-order
+    mark is allowed.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+
+    Returns
+    -------
+    list of (int, list of str)
+        The zero-based line index and the fields of each row, decimal commas made points.
+
+    Raises
+    ------
+    ValueError
+        The file is not text.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> p = pathlib.Path(tempfile.mkdtemp()) / "a.csv"
+    >>> _ = p.write_text("# made by hand\\nf_hz;abs\\n1,5;2,25\\n")
+    >>> csv_rows(p)
+    [(1, ['f_hz', 'abs']), (2, ['1.5', '2.25'])]
+    """
+    import csv
+
+    try:
+        with open(path, newline="", encoding="utf-8-sig") as fh:
+            text = fh.read().splitlines()
+    except UnicodeDecodeError:
+        raise ValueError(f"{path}: not a text (CSV) file") from None
+    first = next((t for t in text if t.strip() and not t.strip().startswith("#")), "")
+    semicolons = ";" in first
+    return [
+        (i, [c.replace(",", ".") for c in row] if semicolons else row)
+        for i, row in enumerate(csv.reader(text, delimiter=";" if semicolons else ","))
+        if row and any(c.strip() for c in row) and not row[0].lstrip().startswith("#")
+    ]
+
+
 def atomic_write(path: Path, write) -> Path:
     """Call ``write(tmp_path)`` on a temporary file beside ``path``, then rename it into place."""
     path = Path(path)

@@ -112,6 +112,13 @@ def test_a_measured_frf_is_matched_and_an_invisible_parameter_is_reported(tmp_pa
     assert r.unpinned == ["paper.speed_kmh"]  # the model does not depend on it
     # so it stays where the fit started: at the file's value (the search runs in ln of it)
     assert r.parameters["paper.speed_kmh"]["fitted"] == pytest.approx(300.0, rel=1e-9)
+    # the same measurement exported with semicolons and decimal commas is the same target
+    from carbody.analyses.calibration import _read_measured
+
+    semi = tmp_path / "semi.csv"
+    semi.write_text((tmp_path / "measured.csv").read_text().replace(",", ";").replace(".", ","))
+    for a, b in zip(_read_measured(semi), _read_measured(tmp_path / "measured.csv"), strict=True):
+        assert np.array_equal(a, b)
 
 
 def test_calibrate_writes_a_vehicle_that_loads_back_with_the_fit(tmp_path, capsys):

@@ -232,6 +232,16 @@ def test_the_file_says_its_units_and_every_form_is_the_same_stiffness(tmp_path):
         )
         (m,) = read_mount_csv(tmp_path / "x.csv")
         assert np.allclose(m.stiffness, K, rtol=1e-12), header
+    # a spreadsheet's export with semicolons and decimal commas is the same stiffness
+    (tmp_path / "semi.csv").write_text(
+        "frequency_hz;storage_n_per_m;loss_n_per_m\n"
+        + "\n".join(
+            f"{float(x)!r};{float(y)!r};{float(z)!r}".replace(".", ",")
+            for x, y, z in zip(f, K.real, K.imag, strict=True)
+        )
+    )
+    (m,) = read_mount_csv(tmp_path / "semi.csv")
+    assert np.array_equal(m.stiffness, K) and np.array_equal(m.f_hz, f)
     bad = {
         "frequency_hz,storage_n_per_m,los_n_per_m": "did you mean `loss_n_per_m`",
         "frequency_hz,storage_n_per_m": "give storage_<unit> with loss_<unit>",

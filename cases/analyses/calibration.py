@@ -88,13 +88,16 @@ def _set(data, parts, value):
 def _read_measured(path: Path) -> tuple[np.ndarray, np.ndarray]:
     """(f [Hz], |H|) of a measured FRF: CSV (columns f_hz and abs, or f_hz, re and im) or UFF
     with one function dataset 58 (abscissa in Hz, ordinate as written)."""
-    import csv
+    from carbody.reduction.io import csv_rows
 
     if path.suffix.lower() in (".uff", ".unv"):
         return _read_uff58(path)
     try:
-        with open(path, newline="", encoding="utf-8-sig") as fh:
-            rows = list(csv.DictReader(fh))
+        table = [r for _, r in csv_rows(path)]
+        if not table:
+            raise ValueError("the file is empty")
+        header, *lines = table
+        rows = [dict(zip([h.strip() for h in header], r, strict=False)) for r in lines]
         f = np.array([float(r["f_hz"]) for r in rows])
         mag = (
             np.array([float(r["abs"]) for r in rows])

@@ -13,13 +13,13 @@ UFF: every dataset 58 with a complex ordinate over frequency is one measurement 
 
 from __future__ import annotations
 
-import csv
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from carbody.inputs.errors import nearest
+from carbody.reduction.io import csv_rows
 
 STIFFNESS_UNITS = {"n_per_m": 1.0, "n_per_mm": 1e3, "kn_per_m": 1e3, "kn_per_mm": 1e6}
 LENGTH_UNITS = {"m": 1.0, "mm": 1e-3, "um": 1e-6}
@@ -166,10 +166,7 @@ def read_mount_csv(path) -> list[Measurement]:
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"{path}: no such file")
-    with open(path, newline="", encoding="utf-8-sig") as fh:
-        rows = [
-            r for r in csv.reader(fh) if r and any(c.strip() for c in r) and not r[0].lstrip().startswith("#")
-        ]
+    rows = [r for _, r in csv_rows(path)]
     if not rows:
         raise ValueError(f"{path}: the file is empty")
     header = [h.strip().lower() for h in rows[0]]

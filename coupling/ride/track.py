@@ -14,11 +14,12 @@ piecewise power-law fit, per cycle/m in mm², valid 2–200 m).
 
 from __future__ import annotations
 
-import csv
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from carbody.reduction.io import csv_rows
 
 from ..checks import positive, signal
 
@@ -372,19 +373,7 @@ def load_profile_csv(path, *, max_gap_factor=1.5) -> Profile:
     rows = []
     cols = None  # (distance column, factor, elevation column, factor)
     headerless = False
-    try:
-        with open(path, newline="", encoding="utf-8-sig") as fh:
-            text = fh.read().splitlines()
-    except UnicodeDecodeError:
-        raise ValueError(f"{path}: not a text (CSV) file") from None
-    # a spreadsheet's export where the decimal sign is a comma separates its columns by ';'
-    first = next((t for t in text if t.strip() and not t.strip().startswith("#")), "")
-    semicolons = ";" in first
-    lines = [
-        (i, [c.replace(",", ".") for c in row] if semicolons else row)
-        for i, row in enumerate(csv.reader(text, delimiter=";" if semicolons else ","))
-        if row and not row[0].strip().startswith("#")
-    ]
+    lines = csv_rows(path)
     for n, (i, row) in enumerate(lines):
         if n == 0 and not _is_number(row[0]):
             cols = _profile_columns(row, path)
