@@ -334,6 +334,12 @@ def test_a_shell_that_will_not_fit_is_refused_with_the_finest_mesh_that_fits(tmp
     p.write_text(TEXT.replace("mesh_size_m = 0.625 ", f"mesh_size_m = {fit} "))
     case = load_vehicle(p)  # the proposed mesh runs
     assert case.modes_info["dofs"] > 0
+    # a refinement study names its level that will not fit, before any level is solved
+    from carbody.analyses.refine import refine
+
+    with pytest.raises(ValueError, match=r"^v.toml: level 4 of 4: mesh_size_m = 0.125 m gives about"):
+        refine(p, "shell", levels=4, start=8, mesh_size=1.0, out=tmp_path / "r")
+    assert not (tmp_path / "r").exists()
 
 
 def test_refinement_on_the_half_model_follows_the_full_one(tmp_path):

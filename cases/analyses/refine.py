@@ -75,7 +75,7 @@ def _shell_level(carbody, h, x_common, half, labels):
     import time
 
     t0 = time.perf_counter()
-    check_shell_mesh(carbody, float(h), half, "carbody refine: ")
+    check_shell_mesh(carbody, float(h), half)
     # a symmetric carbody's full model by its two halves, as every generated shell's
     m, sm = solve_generated_shell(carbody, float(h), half, 12 if half else 20)
     assembly = time.perf_counter() - t0 - sm.seconds  # the models' assembly (both, by halves)
@@ -105,8 +105,8 @@ def _shell_study(case, levels: int, mesh_size: float, symmetry: str = "auto"):
     half = use_half(carbody, symmetry, case.path)
     labels = SHELL_LABELS[half]
     hs = mesh_size / 2.0 ** np.arange(levels)
-    for h in hs:  # refuse a level that will not fit before any is solved
-        check_shell_mesh(carbody, float(h), half, "carbody refine: ")
+    for i, h in enumerate(hs):  # refuse a level that will not fit before any is solved
+        check_shell_mesh(carbody, float(h), half, f"{case.path.name}: level {i + 1} of {levels}: ")
     x_common = np.linspace(0.0, case.spec.carbody.length_m, 41)  # floor centre line, exact at every level
     rows, shapes = zip(
         *(
