@@ -383,3 +383,28 @@ def test_the_program_exits_with_the_commands_code(tmp_path):
     (tmp_path / "v.toml").write_text("[carbody]\nlength_mm = 3\n")
     bad = run("check", str(tmp_path / "v.toml"))
     assert bad.returncode == 2 and "v.toml" in bad.stderr
+
+
+def test_the_paper_on_a_vehicle_without_a_section_reports_the_models_it_cannot_build(tmp_path):
+    from importlib import resources
+    from types import SimpleNamespace
+
+    from carbody.analyses.model_study import mode_count
+    from carbody.build.vehicle_file import load_vehicle
+    from carbody.reports.report import carbody_model_section
+
+    text = (resources.files("carbody") / "vehicles" / "paper_set_a.toml").read_text()
+    start, end = text.index("[carbody.section]"), text.index("[bogie]")
+    (tmp_path / "v.toml").write_text(text[:start] + text[end:])
+    case = load_vehicle(tmp_path / "v.toml")
+    (row,) = mode_count(case, "shell", 300.0)  # the shell needs the section: refused, not raised
+    assert row["model"] == "shell" and "[carbody.section]" in row["refused"]
+    assert len(mode_count(case, "eb", 300.0)) > 1  # the beam runs
+    summary = SimpleNamespace(
+        carbody_model={"source": "eb", "dofs": 66, "labels": ["VERT-BEND-1"], "f_hz": [10.3]},
+        carbody_models={},
+        speed_kmh=300.0,
+        mode_count={"shell": [row]},
+    )
+    lines = carbody_model_section(summary)
+    assert any(line.startswith("| shell | refused: ") and "[carbody.section]" in line for line in lines)

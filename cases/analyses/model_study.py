@@ -53,8 +53,13 @@ def models_side_by_side(case, speed_kmh: float, **request) -> tuple[dict, dict]:
 
 def mode_count(case, source: str, speed_kmh: float, **request) -> list[dict]:
     """FRF peaks (4–20 Hz) and ride indices at ``speed_kmh`` with 1 … n vertical modes of ``source``
-    kept (original mounts; n ≤ :data:`MAX_MODES`), one row per count."""
-    basis, _ = vertical_modes(case, source, **request)
+    kept (original mounts; n ≤ :data:`MAX_MODES`), one row per count; a model the case cannot
+    build (a shell without ``[carbody.section]``) is one row with ``refused``, as in
+    :func:`models_side_by_side`."""
+    try:
+        basis, _ = vertical_modes(case, source, **request)
+    except ValueError as exc:
+        return [{"model": source, "refused": str(exc)}]
     rows = []
     for n in range(1, min(MAX_MODES, basis.n_modes) + 1):
         sub = _case_with(case, basis.select(list(range(n))))

@@ -385,6 +385,9 @@ def carbody_model_section(summary) -> list[str]:
     ]
     for source, rows in summary.mode_count.items():
         for r in rows:
+            if r.get("refused"):
+                lines.append(f"| {source} | refused: {r['refused']} |" + " |" * 6)
+                continue
             lines.append(
                 f"| {source} | {r['n_modes']} | {r['highest_mode_hz']:.2f} | {r['carbody_centre_peak']:.1f} at {r['carbody_centre_peak_hz']:.2f} | "
                 f"{r['equipment_peak']:.1f} at {r['equipment_peak_hz']:.2f} | {r['rms_carbody_centre']:.4f} | "
