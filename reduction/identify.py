@@ -138,7 +138,7 @@ class ModeIdentification:
 
 
 def identify_modes(
-    nodes, mass_diag, vectors, f_hz, length, *, n_shapes=3, station_tol=1e-6
+    nodes, mass_diag, vectors, f_hz, length, *, n_shapes=6, station_tol=1e-6
 ) -> ModeIdentification:
     """Identify the modes of a 3-D model with 6 DOFs per node (node-major).
 
@@ -153,7 +153,9 @@ def identify_modes(
     length : float
         Carbody length [m].
     n_shapes : int
-        Beam bending shapes used for the MAC.
+        Beam bending (and torsion, bar) shapes used for the MAC: the labels go up to
+        ``VERT-BEND-6``; with 3, a fourth bending mode (within the 30 lowest elastic modes of a
+        carbody shell, 33 Hz on a 26.5 m box) was left ``LOCAL``.
     station_tol : float
         Nodes whose x agree to ``station_tol``·L form one station.
     """

@@ -150,6 +150,32 @@ def test_identification_finds_vertical_bending_in_a_realistic_tube(h):
     assert "LAT-BEND-1" in ident.labels
 
 
+def test_identification_names_the_fourth_vertical_bending_mode():
+    # a 26.5 m, 30 t box carbody of EI 3.6e9 N m²: its 20 lowest symmetric modes hold four
+    # vertical bending modes (the fourth at 33.2 Hz), and the fourth is named, not left LOCAL
+    section = box_section(3.0, 3.5, 0.12)
+    wall = Wall(0.12, 3.6e9 / section.properties()["second_moment_m4"], 0.3, 10.0)
+    carbody = ShellCarbody(26.5, section, wall, mass=30000.0)
+    ident = solve_shell(assemble_shell(carbody, 0.625, half=True), 20).identification
+    bends = [ident.find(f"VERT-BEND-{n}") for n in (1, 2, 3, 4)]
+    assert all(len(k) == 1 for k in bends), ident.labels
+    k1, k2, k3, k4 = (k[0] for k in bends)
+    assert ident.f_hz[k1] < ident.f_hz[k2] < ident.f_hz[k3] < ident.f_hz[k4] < 40.0
+    assert ident.mac_vertical[k4, 3] > 0.95 and ident.ke[k4, 2] > 0.9
+    # the sections distort more in the higher modes: below the Timoshenko beam's fourth mode
+    p = carbody.section.properties()
+    m = 30000.0 / 26.5
+    beam = timoshenko_free_free_hz(
+        26.5,
+        carbody.wall.youngs_modulus * p["second_moment_m4"],
+        carbody.wall.shear_modulus * p["shear_area_m2"],
+        m,
+        m * p["second_moment_m4"] / p["area_m2"],
+        4,
+    )
+    assert ident.f_hz[k1] == pytest.approx(beam[0], rel=0.01) and ident.f_hz[k4] < beam[3]
+
+
 def test_identification_refuses_when_thin_walls_split_bending():
     m = assemble_shell(_shell(t=0.02, bending=1.0), 1.25)
     sm = solve_shell(m, 12)
