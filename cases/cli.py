@@ -21,12 +21,29 @@ import gc
 import sys
 
 
+class Parser(argparse.ArgumentParser):
+    """argparse's parser, whose message on a value outside an option's choices ends with the
+    nearest valid one (``--track fra`` → ``did you mean 'fra1'?``)."""
+
+    def error(self, message):
+        import difflib
+        import re
+
+        m = re.match(r"argument (.*): invalid choice: '(.*)' \(choose from (.*)\)$", message)
+        if m:
+            names = re.findall(r"'([^']*)'", m.group(3)) or [n.strip() for n in m.group(3).split(",")]
+            close = difflib.get_close_matches(m.group(2), names, n=1, cutoff=0.6)
+            if close:
+                message += f"; did you mean {close[0]!r}?"
+        super().error(message)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The ``carbody`` parser with every command of :mod:`carbody.commands`."""
     from carbody.commands import COMMANDS
     from carbody.commands.common import Formatter
 
-    p = argparse.ArgumentParser(
+    p = Parser(
         prog="carbody",
         description="Vertical ride of a railway vehicle with a flexible carbody and "
         "underframe equipment on elastic mounts. Exit codes: 0 done, 1 the run failed, "

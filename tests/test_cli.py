@@ -408,3 +408,15 @@ def test_the_paper_on_a_vehicle_without_a_section_reports_the_models_it_cannot_b
     )
     lines = carbody_model_section(summary)
     assert any(line.startswith("| shell | refused: ") and "[carbody.section]" in line for line in lines)
+
+
+def test_a_value_outside_an_options_choices_is_answered_with_the_nearest(capsys):
+    from carbody.cli import main
+
+    assert main(["paper", "--carbody-model", "shel", "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert "invalid choice: 'shel'" in err and err.rstrip().endswith("did you mean 'shell'?")
+    assert main(["desing", "paper_set_a"]) == 2
+    assert "did you mean 'design'?" in capsys.readouterr().err
+    assert main(["ride", "paper_set_a", "--track", "xyz"]) == 2
+    assert "did you mean" not in capsys.readouterr().err  # nothing near: the choices alone
