@@ -286,7 +286,7 @@ def _summary(default, cases, figs2, frfs, ab: AbsorberResults, sweep, filt) -> P
             "speed_kmh": default.paper.speed_kmh,
             "fig2": figs2[default.name].peak_frequencies(),
             "fig2_by_case": {n: f.peak_frequencies() for n, f in figs2.items()},
-            "fig2_notes": {n: f.notes() for n, f in figs2.items() if f.notes()},
+            "fig2_notes": {n: notes for n, f in figs2.items() if (notes := f.notes())},
             "filter_at_speed_hz": {k: val.tolist() for k, val in filt.items()},
             "frf_at_speed": {n: _peaks_at_speed(frfs[n], cases[n].vehicle.equipment[0].name) for n in cases},
             "frf_at_speed_minima_hz": [
